@@ -1,0 +1,73 @@
+"""Structured configuration of the simulator (Hydra schema and plain-Python defaults in one place)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+ROBOT_MODES = ("obstacle", "agent", "ignore")
+
+
+@dataclass
+class RobotConfig:
+    radius: float = 0.4
+    v_max: float = 0.6  # m/s
+    w_max: float = 1.5  # rad/s
+    acc_v: float = 1.0  # m/s^2 of the base controller (the planner assumes its own, lower, limits)
+    acc_w: float = 3.0  # rad/s^2
+
+
+@dataclass
+class LidarConfig:
+    beams: int = 360
+    max_range: float = 3.0
+    noise_std: float = 0.0  # Gaussian range noise, metres
+    sectors: int = 36  # min-pooled view for the agent
+
+
+@dataclass
+class PeopleConfig:
+    robot_mode: str = "obstacle"  # how pedestrians treat the robot: obstacle | agent | ignore
+    social_weight: float = 2.1  # A of the pedestrians' own SFM (HuNavSim uses 5.0)
+    obstacle_mode: str = "sum"  # sum | mean | nearest over wall points
+    goal_radius: float = 0.3  # a waypoint counts as reached within this distance
+    max_people: int = 0  # pedestrian slots per row; 0 = the most any scenario of the world has
+
+
+@dataclass
+class PathConfig:
+    resolution: float = 0.1  # global-planner grid, metres
+    clearance_weight: float = 2.0  # Nav2-like soft cost near walls keeps the path off them
+    clearance_scale: float = 3.0  # 1/m decay of that cost
+
+
+@dataclass
+class SimConfig:
+    """Simulator settings. ``dt`` is the physics step; the planner and agent run at multiples of it."""
+
+    device: str = "cpu"
+    dt: float = 0.1
+    seed: int = 0
+    goal_tolerance: float = 0.3
+    wall_margin: float = 0.0  # robot-wall collision when clearance - radius < margin
+    person_margin: float = 0.02  # robot-person collision when distance - radii < margin
+    map_resolution: float = 0.05  # distance field / costmap grid
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    lidar: LidarConfig = field(default_factory=LidarConfig)
+    people: PeopleConfig = field(default_factory=PeopleConfig)
+    path: PathConfig = field(default_factory=PathConfig)
+
+    def validate(self) -> None:
+        """Refuse settings that would silently break the physics (called by the simulator)."""
+        if self.dt <= 0:
+            raise ValueError(f"sim.dt: must be > 0, got {self.dt}")
+        if self.people.robot_mode not in ROBOT_MODES:
+            raise ValueError(f"sim.people.robot_mode: expected one of {ROBOT_MODES}, got {self.people.robot_mode!r}")
+        if self.lidar.beams % self.lidar.sectors:
+            raise ValueError(
+                f"sim.lidar.sectors: {self.lidar.sectors} must divide sim.lidar.beams={self.lidar.beams}"
+            )
+        for name in ("radius", "v_max", "w_max", "acc_v", "acc_w"):
+            if getattr(self.robot, name) <= 0:
+                raise ValueError(f"sim.robot.{name}: must be > 0, got {getattr(self.robot, name)}")
+        if self.lidar.max_range <= 0 or self.lidar.noise_std < 0:
+            raise ValueError("sim.lidar: max_range must be > 0 and noise_std >= 0")

@@ -1,0 +1,152 @@
+"""Global path: 8-connected A* on an occupancy grid inflated by the robot radius, and the
+pure-pursuit lookahead that picks the local waypoint.
+
+A* runs once per episode at reset (as Nav2's planner server does), on the host, with a cache keyed by
+start and goal cell, so repeated scenarios cost nothing. The lookahead runs every cycle and is batched.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from .maps import WorldTensors
+
+_SQRT2 = math.sqrt(2.0)
+_MOVES = [(-1, -1, _SQRT2), (-1, 0, 1.0), (-1, 1, _SQRT2), (0, -1, 1.0), (0, 1, 1.0), (1, -1, _SQRT2),
+          (1, 0, 1.0), (1, 1, _SQRT2)]
+
+
+class PathError(RuntimeError):
+    """No collision-free global path exists between a start and a goal."""
+
+
+class GridPlanner:
+    """A* over a coarse grid derived from the world's distance field."""
+
+    def __init__(self, wt: WorldTensors, robot_radius: float, resolution: float = 0.1,
+                 clearance_weight: float = 2.0, clearance_scale: float = 3.0):
+        step = max(1, int(round(resolution / wt.resolution)))
+        dist = wt.distance.detach().cpu().double()
+        h, w = dist.shape
+        h2, w2 = h // step, w // step
+        # a coarse cell's clearance is the smallest clearance of the fine cells it covers
+        coarse = dist[: h2 * step, : w2 * step].reshape(h2, step, w2, step).amin(dim=(1, 3))
+        self.res = wt.resolution * step
+        self.origin = wt.origin
+        self.clear = coarse.numpy()
+        self.free = self.clear > robot_radius
+        penalty = clearance_weight * np.exp(-clearance_scale * np.maximum(self.clear - robot_radius, 0.0))
+        self.cell_cost = 1.0 + penalty
+        self._cache: dict[tuple[int, int, int, int], np.ndarray] = {}
+
+    def cell(self, xy) -> tuple[int, int]:
+        return (int((xy[1] - self.origin[1]) // self.res), int((xy[0] - self.origin[0]) // self.res))
+
+    def centre(self, rc: tuple[int, int]) -> tuple[float, float]:
+        return (self.origin[0] + (rc[1] + 0.5) * self.res, self.origin[1] + (rc[0] + 0.5) * self.res)
+
+    def _nearest_free(self, rc: tuple[int, int]) -> tuple[int, int] | None:
+        h, w = self.free.shape
+        r, c = rc
+        for rad in range(0, 6):
+            r0, r1, c0, c1 = max(r - rad, 0), min(r + rad + 1, h), max(c - rad, 0), min(c + rad + 1, w)
+            window = self.free[r0:r1, c0:c1]
+            if window.any():
+                rr, cc = np.nonzero(window)
+                k = np.argmin((rr + r0 - r) ** 2 + (cc + c0 - c) ** 2)
+                return int(rr[k] + r0), int(cc[k] + c0)
+        return None
+
+    def plan(self, start, goal) -> np.ndarray:
+        """Poses [N,2] from ``start`` to ``goal`` (both included exactly); raises :class:`PathError`."""
+        s, g = self.cell(start), self.cell(goal)
+        key = (*s, *g)
+        if key not in self._cache:
+            self._cache[key] = self._astar(s, g, start, goal)
+        cells = self._cache[key]
+        pts = np.array([self.centre(tuple(rc)) for rc in cells], dtype=np.float64)
+        pts[0], pts[-1] = start[:2], goal[:2]
+        return pts
+
+    def _astar(self, s, g, start, goal) -> np.ndarray:
+        fs, fg = self._nearest_free(s), self._nearest_free(g)
+        if fs is None or fg is None:
+            which = "start" if fs is None else "goal"
+            raise PathError(f"global path: {which} {tuple(np.round(start if fs is None else goal, 2))} "
+                            "has no free cell nearby")
+        h, w = self.free.shape
+        gr, gc = fg
+        best = np.full((h, w), np.inf)
+        parent = -np.ones((h, w), dtype=np.int64)
+        best[fs] = 0.0
+        heap = [(0.0, 0.0, fs[0], fs[1])]
+        cost, free = self.cell_cost, self.free
+        while heap:
+            _, gcost, r, c = heapq.heappop(heap)
+            if (r, c) == fg:
+                break
+            if gcost > best[r, c]:
+                continue
+            for dr, dc, step in _MOVES:
+                nr, nc = r + dr, c + dc
+                if 0 <= nr < h and 0 <= nc < w and free[nr, nc]:
+                    if dr and dc and not (free[r, nc] and free[nr, c]):
+                        continue  # no corner cutting
+                    ng = gcost + step * cost[nr, nc]
+                    if ng < best[nr, nc]:
+                        best[nr, nc] = ng
+                        parent[nr, nc] = r * w + c
+                        hdist = math.hypot(nr - gr, nc - gc)
+                        heapq.heappush(heap, (ng + hdist, ng, nr, nc))
+        if not np.isfinite(best[fg]):
+            raise PathError(f"global path: no collision-free path from {tuple(np.round(start[:2], 2))} "
+                            f"to {tuple(np.round(goal[:2], 2))}")
+        cells = [fg]
+        idx = parent[fg]
+        while idx >= 0:
+            cells.append((int(idx // w), int(idx % w)))
+            idx = parent[cells[-1]]
+        cells.reverse()
+        return np.asarray(cells, dtype=np.int64)
+
+
+def pad_paths(paths: list[np.ndarray], device, dtype=torch.float32) -> tuple[Tensor, Tensor]:
+    """Stack variable-length paths into [B,N,2] (padded with the last pose) and lengths [B]."""
+    n = max(len(p) for p in paths)
+    out = np.empty((len(paths), n, 2))
+    for i, p in enumerate(paths):
+        out[i, : len(p)] = p
+        out[i, len(p):] = p[-1]
+    lengths = torch.tensor([len(p) for p in paths], device=device)
+    return torch.as_tensor(out, dtype=dtype, device=device), lengths
+
+
+def lookahead(pos: Tensor, path: Tensor, length: Tensor, progress: Tensor, tolerance: float,
+              window: int = 80) -> tuple[Tensor, Tensor]:
+    """Local waypoint [B,2] and updated progress index [B] (reference section 2).
+
+    The farthest path pose (at or after ``progress``) within ``tolerance`` of the robot, then forward to
+    the first pose at or beyond ``tolerance``; with no pose within range, the nearest pose ahead.
+    ``progress`` only moves forward, and only poses within ``window`` indices of it are considered, so
+    a path that folds back on itself is not short-cut through a wall.
+    """
+    b, n, _ = path.shape
+    idx = torch.arange(n, device=path.device)
+    ahead = (idx >= progress.unsqueeze(-1)) & (idx < length.unsqueeze(-1)) & (idx < progress.unsqueeze(-1) + window)
+    d = torch.linalg.vector_norm(path - pos.unsqueeze(1), dim=-1)
+    within = ahead & (d <= tolerance)
+    far = torch.where(within, idx, torch.full_like(idx, -1)).amax(-1)
+    nearest = torch.where(ahead, d, torch.full_like(d, float("inf"))).argmin(-1)
+    has = far >= 0
+    base = torch.where(has, far, nearest)
+    beyond = ahead & (idx > base.unsqueeze(-1)) & (d >= tolerance)
+    first_beyond = torch.where(beyond, idx, torch.full_like(idx, n)).amin(-1)
+    wp_idx = torch.where(has, torch.minimum(first_beyond, length - 1), nearest)
+    new_progress = torch.maximum(progress, nearest)
+    wp = path.gather(1, wp_idx.view(b, 1, 1).expand(b, 1, 2)).squeeze(1)
+    return wp, new_progress

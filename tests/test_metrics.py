@@ -1,0 +1,369 @@
+"""Episode metrics on hand-made trajectories whose answers are known in closed form."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+import torch
+from torch import Tensor
+
+from sfw_rl.metrics import (
+    METRIC_KEYS,
+    Trajectories,
+    aggregate,
+    compute_metrics,
+    social_work_from_trajectories,
+)
+from sfw_rl.sim.sfm import SFMParams, robot_interaction
+
+R_ROBOT = 0.35
+R_PERSON = 0.35
+
+
+def make_traj(
+    xy: list[list[float]] | Tensor,
+    yaw: list[float] | Tensor | None = None,
+    v: list[float] | Tensor | None = None,
+    w: list[float] | Tensor | None = None,
+    people_xy: Tensor | None = None,
+    people_mask: Tensor | None = None,
+    goal: tuple[float, float] = (100.0, 100.0),
+    dt: float = 0.5,
+    time_limit: float = 1000.0,
+    **extra: Tensor,
+) -> Trajectories:
+    """One episode (N=1) of T steps; people_xy [T,P,2] (default: nobody)."""
+    xy = torch.as_tensor(xy, dtype=torch.float32)
+    t = xy.shape[0]
+
+    def series(x: list[float] | Tensor | None) -> Tensor:
+        return torch.zeros(t) if x is None else torch.as_tensor(x, dtype=torch.float32)
+
+    if people_xy is None:
+        people_xy = torch.zeros(t, 0, 2)
+    p = people_xy.shape[1]
+    if people_mask is None:
+        people_mask = torch.ones(t, p, dtype=torch.bool)
+    pose = torch.cat([xy, series(yaw).unsqueeze(-1)], -1)
+    return Trajectories(
+        dt=dt,
+        valid=torch.ones(1, t, dtype=torch.bool),
+        robot_pose=pose.unsqueeze(0),
+        robot_vel=torch.stack([series(v), series(w)], -1).unsqueeze(0),
+        robot_radius=R_ROBOT,
+        people_pos=people_xy.unsqueeze(0),
+        people_vel=torch.zeros(1, t, p, 2),
+        people_mask=people_mask.unsqueeze(0),
+        people_radius=torch.full((1, p), R_PERSON),
+        goal=torch.tensor([goal]),
+        goal_tolerance=0.2,
+        time_limit=torch.tensor([time_limit]),
+        **{k: val.unsqueeze(0) for k, val in extra.items()},
+    )
+
+
+def person_at_gaps(gaps: list[float] | Tensor) -> Tensor:
+    """People positions [T,1,2] on the x axis so that the robot (at the origin) sees these gaps d_k."""
+    x = torch.as_tensor(gaps, dtype=torch.float32) + R_ROBOT + R_PERSON
+    return torch.stack([x, torch.zeros_like(x)], -1).unsqueeze(1)
+
+
+def pad_steps(traj: Trajectories, length: int) -> Trajectories:
+    """Pad the step axis with garbage (NaN) steps marked invalid, as a batch of uneven episodes has."""
+    t = traj.valid.shape[1]
+    changes = {}
+    for f in dataclasses.fields(traj):
+        x = getattr(traj, f.name)
+        if isinstance(x, Tensor) and x.dim() >= 2 and x.shape[1] == t and f.name != "people_radius":
+            fill = False if x.dtype == torch.bool else math.nan
+            changes[f.name] = torch.cat([x, torch.full((1, length - t, *x.shape[2:]), fill)], 1)
+    return dataclasses.replace(traj, **changes)
+
+
+def stack(trajs: list[Trajectories]) -> Trajectories:
+    """Batch episodes with the same T and P along the episode axis."""
+    changes = {}
+    for f in dataclasses.fields(trajs[0]):
+        x = getattr(trajs[0], f.name)
+        if isinstance(x, Tensor):
+            changes[f.name] = torch.cat([getattr(tr, f.name) for tr in trajs])
+    return dataclasses.replace(trajs[0], **changes)
+
+
+def one(traj: Trajectories) -> dict[str, float]:
+    return {k: val.item() for k, val in compute_metrics(traj).items()}
+
+
+def test_straight_345_path() -> None:
+    s = torch.linspace(0, 1, 11)
+    traj = make_traj(torch.stack([3 * s, 4 * s], -1), yaw=[math.atan2(4, 3)] * 11, v=[1.0] * 11, dt=0.5)
+    m = one(traj)
+    assert set(m) == set(METRIC_KEYS)
+    assert m["path_length"] == pytest.approx(5.0, abs=1e-5)
+    assert m["avg_speed"] == pytest.approx(1.0)
+    assert m["heading_change"] == pytest.approx(0.0)
+    assert m["avg_acceleration"] == pytest.approx(0.0) and m["avg_jerk"] == pytest.approx(0.0)
+    assert m["time_not_moving"] == 0.0
+
+
+def test_square_loop_heading_change_is_two_pi() -> None:
+    # rotate in place at each corner; yaws are stored wrapped, so the last corner jumps pi -> -pi/2
+    xy = [[0, 0], [1, 0], [1, 0], [1, 1], [1, 1], [0, 1], [0, 1], [0, 0], [0, 0]]
+    h = math.pi / 2
+    m = one(make_traj(xy, yaw=[0, 0, h, h, 2 * h, 2 * h, -h, -h, 0]))
+    assert m["heading_change"] == pytest.approx(2 * math.pi, abs=1e-5)
+    assert m["path_length"] == pytest.approx(4.0)
+
+
+def test_person_at_fixed_distance_is_all_social() -> None:
+    m = one(make_traj([[0, 0]] * 8, people_xy=person_at_gaps([1.3] * 8)))
+    assert m["proxemics_social"] == pytest.approx(100.0)
+    assert m["proxemics_intimate"] == m["proxemics_personal"] == m["proxemics_public"] == 0.0
+    assert m["min_dist_people"] == pytest.approx(1.3) and m["avg_dist_people"] == pytest.approx(1.3)
+    assert m["person_collisions"] == 0.0
+
+
+def test_person_approaching_linearly_band_percentages() -> None:
+    gaps = [3.9 - 0.4 * k for k in range(10)]  # 3.9 public, 3.5..1.5 social, 1.1 0.7 personal, 0.3 intimate
+    m = one(make_traj([[0, 0]] * 10, people_xy=person_at_gaps(gaps)))
+    assert m["proxemics_public"] == pytest.approx(10.0)
+    assert m["proxemics_social"] == pytest.approx(60.0)
+    assert m["proxemics_personal"] == pytest.approx(20.0)
+    assert m["proxemics_intimate"] == pytest.approx(10.0)
+    assert m["min_dist_people"] == pytest.approx(0.3, abs=1e-5)
+    assert m["avg_dist_people"] == pytest.approx(2.1, abs=1e-5)
+
+
+def test_closest_of_several_people_and_absent_steps() -> None:
+    # two people; the nearer one decides d_k; steps with nobody present are left out of the statistics
+    people = torch.cat([person_at_gaps([2.0] * 4), person_at_gaps([0.8] * 4)], 1)
+    mask = torch.tensor([[True, True], [True, False], [False, False], [False, False]])
+    m = one(make_traj([[0, 0]] * 4, people_xy=people, people_mask=mask))
+    assert m["min_dist_people"] == pytest.approx(0.8)
+    assert m["avg_dist_people"] == pytest.approx(1.4)
+    assert m["proxemics_personal"] == pytest.approx(50.0) and m["proxemics_social"] == pytest.approx(50.0)
+
+
+def test_no_person_present_gives_nan_not_inf() -> None:
+    nobody = torch.zeros(5, 1, dtype=torch.bool)
+    for traj in (
+        make_traj([[0, 0]] * 5),
+        make_traj([[0, 0]] * 5, people_xy=person_at_gaps([0.0] * 5), people_mask=nobody),
+    ):
+        m = compute_metrics(traj)
+        assert not any(torch.isinf(val).any() for val in m.values())
+        for k in ("min_dist_people", "avg_dist_people", "proxemics_intimate", "proxemics_public"):
+            assert math.isnan(m[k].item())
+        assert m["person_collisions"].item() == 0.0
+
+
+def test_contact_lasting_several_steps_is_one_event() -> None:
+    m = one(make_traj([[0, 0]] * 6, people_xy=person_at_gaps([1.0, 0.01, -0.05, 0.01, 1.0, 1.0])))
+    assert m["person_collisions"] == 1.0
+
+
+def test_two_separate_contacts_are_two_events() -> None:
+    m = one(make_traj([[0, 0]] * 5, people_xy=person_at_gaps([1.0, 0.01, 1.0, 0.0, 1.0])))
+    assert m["person_collisions"] == 2.0
+    # two people touched at once are two events, a contact at the first step counts
+    both = torch.cat([person_at_gaps([0.0, 1.0]), person_at_gaps([0.01, 1.0])], 1)
+    assert one(make_traj([[0, 0]] * 2, people_xy=both))["person_collisions"] == 2.0
+
+
+def test_wall_collisions_are_events() -> None:
+    flags = torch.tensor([False, True, True, False, True])
+    assert one(make_traj([[0, 0]] * 5, wall_collision=flags))["wall_collisions"] == 2.0
+    assert math.isnan(one(make_traj([[0, 0]] * 5))["wall_collisions"])
+
+
+def _walk_to_goal(people_xy: Tensor | None = None, **kw: Tensor | float) -> Trajectories:
+    # robot walks along x in 0.25 m steps (dt 0.5 s) for 11 steps, up to 2.5 m; the goal at 2.0 m is first
+    # within the 0.2 m tolerance at step 8: arrival time 4.0 s, then it drives on for two more steps
+    xs = torch.arange(11) * 0.25
+    xy = torch.stack([xs, torch.zeros(11)], -1)
+    return make_traj(xy, v=[0.5] * 11, people_xy=people_xy, goal=(2.0, 0.0), **kw)
+
+
+def _wall_at(step: int) -> Tensor:
+    flags = torch.zeros(11, dtype=torch.bool)
+    flags[step] = True
+    return flags
+
+
+def test_success_and_time_to_goal() -> None:
+    m = one(_walk_to_goal())
+    assert m["success"] == 1.0 and m["time_to_goal"] == pytest.approx(4.0)
+    late = one(_walk_to_goal(time_limit=3.5))
+    assert late["success"] == 0.0 and late["time_to_goal"] == pytest.approx(4.0)
+    never = one(dataclasses.replace(_walk_to_goal(), goal=torch.tensor([[9.0, 9.0]])))
+    assert never["success"] == 0.0 and math.isnan(never["time_to_goal"])
+
+
+def test_collision_before_arrival_fails() -> None:
+    # a person stands beside the path, touching the robot when it passes x = 1.0 (step 4), before arrival
+    person = torch.tensor([1.0, R_ROBOT + R_PERSON]).expand(11, 1, 2)
+    m = one(_walk_to_goal(person))
+    assert m["person_collisions"] == 1.0
+    assert m["success"] == 0.0 and m["time_to_goal"] == pytest.approx(4.0)
+    assert one(_walk_to_goal(wall_collision=_wall_at(3)))["success"] == 0.0
+    assert one(_walk_to_goal(wall_collision=_wall_at(8)))["success"] == 0.0  # at the arrival step
+    assert one(_walk_to_goal(wall_collision=_wall_at(10)))["success"] == 1.0  # after arrival
+
+
+def test_outcome_overrides() -> None:
+    assert one(_walk_to_goal(reached=torch.tensor(True), collided=torch.tensor(True)))["success"] == 0.0
+    # a collision flag the sim did not count as ending the episode is overridden by its collided=False
+    m = one(
+        _walk_to_goal(wall_collision=_wall_at(3), reached=torch.tensor(True), collided=torch.tensor(False))
+    )
+    assert m["success"] == 1.0 and m["wall_collisions"] == 1.0
+    # the simulator may use its own tolerance: reached without a step inside ours -> arrival = last step
+    far = dataclasses.replace(
+        _walk_to_goal(reached=torch.tensor(True), collided=torch.tensor(False)),
+        goal=torch.tensor([[3.0, 0.0]]),
+    )
+    m = one(far)
+    assert m["success"] == 1.0 and m["time_to_goal"] == pytest.approx(5.0)
+
+
+def test_time_not_moving() -> None:
+    v = [0.0, 0.0, 0.5, 0.005, 0.5, -0.005]
+    w = [0.0, 0.1, 0.0, 0.01, 0.0, -0.015]
+    m = one(make_traj([[0, 0]] * 6, v=v, w=w, dt=0.25))
+    assert m["time_not_moving"] == pytest.approx(0.75)  # steps 0, 3, 5
+
+
+def test_acceleration_and_jerk() -> None:
+    dt = 0.1
+    ramp = [0.1 + 0.2 * k * dt for k in range(12)]  # constant acceleration 0.2 m/s^2
+    m = one(make_traj([[0, 0]] * 12, v=ramp, dt=dt))
+    assert m["avg_acceleration"] == pytest.approx(0.2, abs=1e-4)
+    assert m["avg_jerk"] == pytest.approx(0.0, abs=1e-3)
+    step = one(make_traj([[0, 0]] * 4, v=[0.0, 0.0, 1.0, 1.0], dt=1.0))
+    assert step["avg_acceleration"] == pytest.approx(1 / 3) and step["avg_jerk"] == pytest.approx(1.0)
+    assert math.isnan(one(make_traj([[0, 0]] * 2))["avg_jerk"])
+
+
+def _varied_episodes() -> list[Trajectories]:
+    g = torch.Generator().manual_seed(0)
+    trajs = []
+    for t in (7, 12, 4):
+        xy = torch.cumsum(torch.rand(t, 2, generator=g) * 0.3, 0)
+        people = torch.rand(t, 3, 2, generator=g) * 10 - 4
+        mask = torch.rand(t, 3, generator=g) > 0.3
+        trajs.append(
+            make_traj(
+                xy,
+                yaw=torch.rand(t, generator=g) * 6 - 3,
+                v=torch.rand(t, generator=g) * (torch.rand(t, generator=g) > 0.3),
+                w=(torch.rand(t, generator=g) - 0.5) * 0.1,
+                people_xy=people,
+                people_mask=mask,
+                goal=tuple(xy[t // 2].tolist()),
+                social_work=torch.rand(t, generator=g),
+                wall_collision=torch.rand(t, generator=g) > 0.9,
+            )
+        )
+    return trajs
+
+
+def _assert_same(a: dict[str, Tensor], b: dict[str, Tensor]) -> None:
+    assert a.keys() == b.keys()
+    for k in a:
+        torch.testing.assert_close(a[k], b[k], equal_nan=True, msg=k)
+
+
+def test_padding_steps_are_ignored() -> None:
+    for traj in _varied_episodes():
+        ref = compute_metrics(traj)
+        _assert_same(compute_metrics(pad_steps(traj, 15)), ref)
+        # invalid steps in the middle too: garbage inserted after step 2 behaves as if never recorded
+        padded = pad_steps(traj, 15)
+        order = torch.cat(
+            [torch.arange(2), torch.arange(traj.valid.shape[1], 15), torch.arange(2, traj.valid.shape[1])]
+        )
+        moved = dataclasses.replace(
+            padded,
+            **{
+                f: getattr(padded, f)[:, order]
+                for f in (
+                    "valid",
+                    "robot_pose",
+                    "robot_vel",
+                    "people_pos",
+                    "people_vel",
+                    "people_mask",
+                    "social_work",
+                    "wall_collision",
+                )
+            },
+        )
+        _assert_same(compute_metrics(moved), ref)
+
+
+def test_batched_equals_per_episode() -> None:
+    trajs = _varied_episodes()
+    batch = compute_metrics(stack([pad_steps(tr, 12) for tr in trajs]))
+    for i, tr in enumerate(trajs):
+        _assert_same({k: val[i : i + 1] for k, val in batch.items()}, compute_metrics(tr))
+
+
+def test_social_work_from_trajectories_matches_reference_vector() -> None:
+    traj = make_traj([[0.0, 0.0]], yaw=[0.0], v=[0.5], people_xy=torch.tensor([[[2.0, 0.3]]]))
+    traj = dataclasses.replace(traj, people_vel=torch.tensor([[[[-1.0, 0.0]]]]))
+    points = torch.tensor([[0.0, 1.0], [1.0, 1.0]]).expand(1, 1, 2, 2)
+    mask = torch.ones(1, 1, 2, dtype=torch.bool)
+    params = SFMParams()
+    work = social_work_from_trajectories(traj, points, mask, params)
+    *_, direct = robot_interaction(
+        torch.zeros(2),
+        torch.tensor([0.5, 0.0]),
+        R_ROBOT,
+        torch.tensor([[2.0, 0.3]]),
+        torch.tensor([[-1.0, 0.0]]),
+        torch.tensor([True]),
+        points[0, 0],
+        None,
+        params,
+    )
+    assert work.shape == (1, 1)
+    assert work.item() == pytest.approx(1.60877, abs=1e-4)
+    assert work.item() == pytest.approx(direct.item(), abs=1e-6)
+    # heading pi/2 turns the same speed into a world velocity along +y: the result must differ
+    turned = social_work_from_trajectories(
+        dataclasses.replace(traj, robot_pose=torch.tensor([[[0, 0, math.pi / 2]]])), points, mask, params
+    )
+    assert abs(turned.item() - work.item()) > 1e-3
+    m = one(dataclasses.replace(traj, social_work=work))
+    assert m["sw_step"] == pytest.approx(1.60877, abs=1e-4)
+
+
+def test_aggregate_success_only() -> None:
+    metrics = {
+        "success": torch.tensor([1.0, 0.0, 1.0]),
+        "time_to_goal": torch.tensor([10.0, math.nan, 20.0]),
+        "path_length": torch.tensor([5.0, 100.0, 7.0]),
+        "min_dist_people": torch.tensor([1.0, 0.0, math.nan]),
+    }
+    agg = aggregate(metrics)
+    assert agg["success"] == pytest.approx(2 / 3)
+    assert agg["time_to_goal"] == pytest.approx(15.0) and agg["path_length"] == pytest.approx(6.0)
+    assert agg["min_dist_people"] == pytest.approx(0.5)
+    failed = aggregate({"success": torch.zeros(2), "path_length": torch.ones(2)})
+    assert math.isnan(failed["path_length"]) and failed["success"] == 0.0
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
+def test_cuda_matches_cpu() -> None:
+    traj = stack([pad_steps(tr, 12) for tr in _varied_episodes()])
+    on_gpu = dataclasses.replace(
+        traj,
+        **{
+            f.name: getattr(traj, f.name).cuda()
+            for f in dataclasses.fields(traj)
+            if isinstance(getattr(traj, f.name), Tensor)
+        },
+    )
+    _assert_same({k: val.cpu() for k, val in compute_metrics(on_gpu).items()}, compute_metrics(traj))

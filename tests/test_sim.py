@@ -1,0 +1,209 @@
+"""Simulator behaviour: LiDAR geometry, batching, determinism, walls, collisions, paths, resets."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from sfw_rl.sim import lidar
+from sfw_rl.sim.config import SimConfig
+from sfw_rl.sim.geometry import crosses_segments
+from sfw_rl.sim.simulator import Simulator
+from sfw_rl.sim.world import load_world, parse_world
+from tests.conftest import room_world
+
+
+def test_lidar_wall_ahead_circle_off_axis_and_out_of_range():
+    seg = torch.tensor([[2.0, -5.0, 2.0, 5.0]])
+    circles = torch.tensor([[0.0, 1.5, 0.5]])
+    angles = torch.tensor([0.0, math.pi / 2, math.pi, math.pi / 4])
+    pose = torch.zeros(1, 3)
+    empty = torch.zeros(1, 0, 2)
+    r = lidar.scan(pose, seg, circles, empty, torch.zeros(1, 0), torch.zeros(1, 0, dtype=torch.bool), angles, 3.0)
+    assert r[0, 0].item() == pytest.approx(2.0, abs=1e-5)  # wall ahead
+    assert r[0, 1].item() == pytest.approx(1.0, abs=1e-5)  # circle straight up: 1.5 - 0.5
+    assert r[0, 2].item() == pytest.approx(3.0)  # nothing behind: max range
+    assert r[0, 3].item() == pytest.approx(2.0 * math.sqrt(2), abs=1e-5)  # wall at 45 degrees
+
+
+def test_lidar_circle_off_axis_chord():
+    # circle centre (2, 0.3), radius 0.5: a ray along +x hits at 2 - sqrt(0.25 - 0.09) = 1.6
+    r = lidar.scan(torch.zeros(1, 3), torch.zeros(0, 4), torch.zeros(0, 3), torch.tensor([[[2.0, 0.3]]]),
+                   torch.tensor([[0.5]]), torch.ones(1, 1, dtype=torch.bool), torch.tensor([0.0]), 3.0)
+    assert r.item() == pytest.approx(1.6, abs=1e-5)
+
+
+def test_lidar_sectors_min_pool():
+    ranges = torch.arange(360.0).view(1, 360)
+    s = lidar.sectors(ranges, 36)
+    assert s.shape == (1, 36) and s[0, 0] == 0 and s[0, 1] == 10
+
+
+def _run(sim, steps, cmd):
+    for _ in range(steps):
+        sim.step(cmd)
+    return sim.state
+
+
+def test_batched_rows_equal_single_rows():
+    w = load_world("default")
+    names = list(w.scenarios)
+    cfg = SimConfig()
+    batched = Simulator(w, cfg, batch_size=len(names))
+    batched.reset(scenario=torch.arange(len(names)))
+    _zero_jitter(batched)
+    cmd = torch.tensor([[0.4, 0.1]]).expand(len(names), 2)
+    st = _run(batched, 60, cmd)
+    for i in range(len(names)):
+        single = Simulator(w, SimConfig(), batch_size=1)
+        single.reset(scenario=torch.tensor([i]))
+        _copy_row(single, batched_initial[i])
+        s1 = _run(single, 60, cmd[:1])
+        torch.testing.assert_close(s1.pose[0], st.pose[i], atol=1e-5, rtol=0)
+        torch.testing.assert_close(s1.ped_pos[0], st.ped_pos[i], atol=1e-5, rtol=0)
+        assert bool(s1.collided[0]) == bool(st.collided[i])
+
+
+batched_initial: list = []
+
+
+def _zero_jitter(sim):
+    """Record each row's initial state so single-row sims can start from the very same one."""
+    batched_initial.clear()
+    for i in range(sim.batch_size):
+        batched_initial.append({k: v[i : i + 1].clone() for k, v in vars(sim.state).items()})
+
+
+def _copy_row(sim, row):
+    for k, v in row.items():
+        setattr(sim.state, k, v.clone())
+
+
+def test_same_seed_same_result_and_different_seed_differs():
+    w = load_world("default")
+
+    def run(seed):
+        sim = Simulator(w, SimConfig(seed=seed), batch_size=8)
+        sim.reset()
+        return _run(sim, 30, torch.tensor([[0.5, 0.2]]).expand(8, 2)).ped_pos.clone()
+
+    a, b, c = run(3), run(3), run(4)
+    assert torch.equal(a, b)
+    assert not torch.equal(a, c)
+
+
+def _ped_world(ped, robot_start=(1.0, 1.0, 0.0), goal=(1.0, 9.0), walls_extra=()):
+    data = room_world(scenarios={"s": {"robot": {"start": list(robot_start), "goal": list(goal)},
+                                       "pedestrians": [ped]}})
+    data["walls"].extend(walls_extra)
+    return parse_world(data)
+
+
+def test_pedestrian_pushed_toward_wall_stays_on_its_side():
+    # a thin wall at x = 5; the pedestrian's waypoint lies behind it, so the goal force pushes into it
+    wall = {"points": [[5.0, 0.5], [5.0, 9.5]]}
+    w = _ped_world({"start": [4.0, 5.0], "waypoints": [[6.0, 5.0]], "speed": 1.5}, walls_extra=[wall])
+    sim = Simulator(w, SimConfig(), batch_size=1)
+    sim.reset()
+    for _ in range(1000):
+        before = sim.state.ped_pos.clone()
+        sim.step(torch.zeros(1, 2))
+        sim.state.collided_wall[:] = False  # keep the row active: only the pedestrian matters here
+        sim.state.timed_out[:] = False
+        assert not crosses_segments(before, sim.state.ped_pos, sim.wt.segments).any()
+        assert torch.isfinite(sim.state.ped_pos).all()
+    assert sim.state.ped_pos[0, 0, 0] < 5.0
+
+
+def test_robot_driven_into_wall_is_flagged():
+    w = parse_world(room_world())
+    sim = Simulator(w, SimConfig(), batch_size=1)
+    sim.reset()
+    sim.state.pose[:] = torch.tensor([5.0, 3.0, 0.0])
+    st = _run(sim, 200, torch.tensor([[0.6, 0.0]]))
+    assert st.collided_wall.item() and not st.reached.item()
+    assert st.pose[0, 0] > 10.0 - 0.4 - 0.1  # stopped at the wall, not far beyond
+
+
+def test_robot_driven_into_person_is_flagged():
+    w = _ped_world({"start": [4.0, 5.0], "behaviour": "static"}, robot_start=(1.0, 5.0, 0.0), goal=(9.0, 5.0))
+    sim = Simulator(w, SimConfig(), batch_size=1)
+    sim.reset()
+    st = _run(sim, 100, torch.tensor([[0.6, 0.0]]))
+    assert st.collided_person.item() and not st.collided_wall.item()
+    assert st.pose[0, 0] < 4.0 - 0.7
+
+
+def test_global_path_avoids_walls_and_reaches_goal_on_default_world():
+    w = load_world("default")
+    sim = Simulator(w, SimConfig(), batch_size=len(w.scenarios))
+    sim.reset(scenario=torch.arange(len(w.scenarios)))
+    for i, path in enumerate(sim.global_paths()):
+        assert np.allclose(path[0], sim.state.pose[i, :2].numpy(), atol=1e-5)
+        assert np.allclose(path[-1], sim.state.goal[i].numpy(), atol=1e-5)
+        assert (w.clearance(path) >= 0.4).all()
+        dense = np.concatenate([np.linspace(a, b, 5) for a, b in zip(path[:-1], path[1:], strict=True)])
+        assert (w.clearance(dense) >= 0.4 - 0.08).all()
+
+
+def test_partial_reset_leaves_other_rows_untouched():
+    w = load_world("default")
+    sim = Simulator(w, SimConfig(), batch_size=4)
+    sim.reset()
+    _run(sim, 20, torch.tensor([[0.3, 0.1]]).expand(4, 2))
+    before = sim.state.clone()
+    mask = torch.tensor([False, True, False, True])
+    sim.reset(mask=mask)
+    after = sim.state
+    for name, v in vars(before).items():
+        if name == "path":
+            n = v.shape[1]
+            assert torch.equal(after.path[~mask, :n], v[~mask])
+            continue
+        assert torch.equal(getattr(after, name)[~mask], v[~mask]), name
+    assert (after.t[mask] == 0).all() and (after.t[~mask] > 0).all()
+
+
+def test_done_rows_freeze_until_reset():
+    w = parse_world(room_world())
+    sim = Simulator(w, SimConfig(), batch_size=1)
+    sim.reset()
+    sim.state.pose[:] = torch.tensor([9.0, 5.0, 0.0])
+    st = _run(sim, 50, torch.tensor([[0.6, 0.0]]))
+    frozen = st.pose.clone()
+    _run(sim, 5, torch.tensor([[0.6, 0.0]]))
+    assert torch.equal(sim.state.pose, frozen)
+
+
+def test_goal_reached_and_timeout_flags():
+    w = parse_world(room_world(scenarios={"s": {"robot": {"start": [1, 5, 0], "goal": [2.5, 5]}, "time_limit": 5}}))
+    sim = Simulator(w, SimConfig(), batch_size=2)
+    sim.reset()
+    cmd = torch.tensor([[0.6, 0.0], [0.0, 0.0]])
+    st = _run(sim, 60, cmd)
+    assert st.reached[0] and not st.timed_out[0]
+    assert st.timed_out[1] and not st.reached[1]
+
+
+def test_robot_modes_change_pedestrian_reaction():
+    ped = {"start": [5.0, 5.0], "waypoints": [[1.0, 5.0]], "speed": 0.6, "cyclic": False}
+    w = _ped_world(ped, robot_start=(3.0, 5.0, 0.0), goal=(9.0, 9.0))
+    end = {}
+    for mode in ("obstacle", "agent", "ignore"):
+        cfg = SimConfig()
+        cfg.people.robot_mode = mode
+        sim = Simulator(w, cfg, batch_size=1)
+        sim.reset()
+        sim.state.pose[:] = torch.tensor([3.0, 5.05, 0.0])
+        for _ in range(20):
+            sim.step(torch.zeros(1, 2))
+        end[mode] = sim.state.ped_pos[0, 0].clone()
+    assert not torch.allclose(end["obstacle"], end["ignore"])
+    assert not torch.allclose(end["agent"], end["ignore"])
+
+
+def test_bad_sim_config_is_refused():
+    cfg = SimConfig(dt=-0.1)
+    with pytest.raises(ValueError, match=r"sim.dt: must be > 0"):
+        Simulator(parse_world(room_world()), cfg)
