@@ -67,7 +67,7 @@ class _Shapes:
         arr = np.asarray(value, dtype=dtype)
         ok = arr.ndim == len(shape)
         if ok:
-            for want, got in zip(shape, arr.shape):
+            for want, got in zip(shape, arr.shape, strict=True):
                 if isinstance(want, str):
                     want = self.dims.setdefault(want, got)
                 ok = ok and want == got
@@ -135,8 +135,10 @@ class StepRecord:
         shapes = _Shapes(owner)
         for name, (dtype, shape) in _STEP_FIELDS.items():
             value = getattr(self, name)
-            if value is not None:
+            if value is not None and shape:
                 setattr(self, name, shapes.coerce(name, value, dtype, shape))
+        self.t = float(self.t)
+        self.step = int(self.step)
         self.rewards = {str(k): float(v) for k, v in self.rewards.items()}
 
 
@@ -183,7 +185,9 @@ class EpisodeRecord:
             setattr(self, name, shapes.coerce(name, getattr(self, name), dtype, shape))
         for name in _SCENE_SCALARS:
             setattr(self, name, float(getattr(self, name)))
-        self.rewards = {str(k): shapes.coerce(f"rewards[{k!r}]", v, _F32, ("T",)) for k, v in self.rewards.items()}
+        self.rewards = {
+            str(k): shapes.coerce(f"rewards[{k!r}]", v, _F32, ("T",)) for k, v in self.rewards.items()
+        }
         self.metrics = {str(k): float(v) for k, v in self.metrics.items()}
         self.events = [(float(t), str(text)) for t, text in self.events]
 
@@ -199,9 +203,9 @@ class EpisodeRecord:
 
     def step_record(self, i: int) -> StepRecord:
         """Step ``i`` as the streaming writer would have received it."""
-        arrays = {name: None if getattr(self, name) is None else getattr(self, name)[i] for name in _STEP_FIELDS}
-        arrays["t"] = float(self.t[i])
-        arrays["step"] = int(self.step[i])
+        arrays = {
+            name: None if getattr(self, name) is None else getattr(self, name)[i] for name in _STEP_FIELDS
+        }
         return StepRecord(**arrays, rewards={k: float(v[i]) for k, v in self.rewards.items()})
 
     @classmethod

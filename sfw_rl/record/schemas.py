@@ -63,7 +63,10 @@ def _enum(title: str, **values: int) -> dict[str, Any]:
 _TIME = {
     "type": "object",
     "title": "time",
-    "properties": {"sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}},
+    "properties": {
+        "sec": {"type": "integer", "minimum": 0},
+        "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999},
+    },
 }
 _DURATION = {
     "type": "object",
@@ -103,7 +106,12 @@ _LINE = _obj(
     indices=_INDICES,
 )
 _TRIANGLES = _obj(
-    "foxglove.TriangleListPrimitive", pose=_POSE, points=_arr(_POINT3), color=_COLOR, colors=_arr(_COLOR), indices=_INDICES
+    "foxglove.TriangleListPrimitive",
+    pose=_POSE,
+    points=_arr(_POINT3),
+    color=_COLOR,
+    colors=_arr(_COLOR),
+    indices=_INDICES,
 )
 _TEXT = _obj(
     "foxglove.TextPrimitive",
@@ -176,7 +184,9 @@ SCHEMAS: dict[str, dict[str, Any]] = {
         ranges=_arr(_NUM),
         intensities=_arr(_NUM),
     ),
-    "foxglove.SceneUpdate": _obj("foxglove.SceneUpdate", deletions=_arr(_SCENE_DELETION), entities=_arr(_SCENE_ENTITY)),
+    "foxglove.SceneUpdate": _obj(
+        "foxglove.SceneUpdate", deletions=_arr(_SCENE_DELETION), entities=_arr(_SCENE_ENTITY)
+    ),
     "foxglove.Log": _obj(
         "foxglove.Log",
         timestamp=_TIME,
@@ -203,7 +213,12 @@ SCHEMAS: dict[str, dict[str, Any]] = {
         timestamp=_TIME,
         step=_INT,
         costs={**_arr(_NULLABLE_NUM), "description": "J of each candidate; null = rejected (infinite cost)"},
-        points=_arr(_arr(_XY)),
+        shape={**_arr(_INT), "description": "[C, K, 2] of points"},
+        points={
+            "type": "string",
+            "contentEncoding": "base64",
+            "description": "x, y of every rollout point: little-endian float32, C-order [C, K, 2]",
+        },
     ),
     "sfw_rl.RewardTerms": {
         **_obj("sfw_rl.RewardTerms", timestamp=_TIME, step=_INT),
