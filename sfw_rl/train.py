@@ -1,26 +1,315 @@
-"""Training entry point. Until the SAC agent lands, this runs the simulator on the default world and
-says so: it does not pretend to train."""
+"""Train the SFW-SAC agent: ``python -m sfw_rl.train +experiment=sac_default``.
+
+TorchRL parts throughout: a batched ``SFWEnv``, a ``Collector`` (or a multi-process one), a
+``TensorDictReplayBuffer``, ``SACLoss`` with twin Q networks and soft target updates. The loop follows
+TorchRL's own SAC example: collect a batch, extend the buffer, do ``updates_per_batch`` gradient steps,
+evaluate the mean policy on held-out scenarios every ``evaluation.every_frames`` frames, checkpoint.
+"""
 
 from __future__ import annotations
 
+import functools
+import json
+import os
+import shutil
+import signal
 import sys
+import time
+from dataclasses import replace
+from pathlib import Path
 
+import hydra
 import torch
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig, OmegaConf
+from torchrl.collectors import Collector, MultiAsyncCollector, MultiSyncCollector
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.envs import EnvBase, ParallelEnv
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+from tqdm import tqdm
 
-from sfw_rl.sim.config import SimConfig
-from sfw_rl.sim.simulator import Simulator
+from sfw_rl.agent.sac import DecayingRandomPolicy, make_actor, make_loss, make_qvalue
+from sfw_rl.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from sfw_rl.config import TrainConfig, register, validate_train
+from sfw_rl.envs.rollout import constant_weights, run_episodes
+from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
+from sfw_rl.logging_utils import make_logger
+from sfw_rl.scenario_sets import build_scenarios
 from sfw_rl.sim.world import load_world
 
+register()
 
-def main() -> None:
-    print("sfw_rl.train: the SAC agent is not built yet; running the simulator on the default world instead.",
-          f"(args: {' '.join(sys.argv[1:])})")
-    world = load_world("default")
-    sim = Simulator(world, SimConfig(), batch_size=len(world.scenarios))
-    sim.reset(scenario=torch.arange(len(world.scenarios)))
-    while not sim.state.done.all():
-        sim.step(torch.zeros(sim.batch_size, 2))
-    print(f"simulated {int(sim.state.steps.max())} steps of {len(world.scenarios)} scenarios; no training done.")
+
+def make_env(parts: EnvParts, device: str = "cpu") -> SFWEnv:
+    """Module-level env factory: picklable, so collector and ParallelEnv workers can call it."""
+    return SFWEnv(parts, device=device)
+
+
+def train_parts(cfg: TrainConfig) -> EnvParts:
+    world = load_world(cfg.scenario.world, cfg.sim.robot.radius)
+    scenarios = build_scenarios(world, cfg.scenario)
+    return EnvParts(world=world, scenarios=scenarios, sim=cfg.sim, planner=cfg.planner, env=cfg.env,
+                    reward=cfg.reward, weights=cfg.weights, seed=cfg.seed)
+
+
+def eval_parts(cfg: TrainConfig) -> tuple[EnvParts, torch.Tensor]:
+    """Held-out evaluation env parts and the scenario index of each row (every scenario x runs)."""
+    world = load_world(cfg.evaluation.world, cfg.sim.robot.radius)
+    names = list(cfg.evaluation.scenarios) or list(world.scenarios)
+    runs = cfg.evaluation.runs
+    env_cfg = replace(cfg.env, batch_size=len(names) * runs)
+    parts = EnvParts(world=world, scenarios=names, sim=replace(cfg.sim), planner=cfg.planner, env=env_cfg,
+                     reward=cfg.reward, weights=cfg.weights, seed=cfg.seed + 1_000_003)
+    return parts, torch.arange(len(names)).repeat_interleave(runs)
+
+
+def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int):
+    kind = cfg.collector.kind
+    common = dict(frames_per_batch=cfg.collector.frames_per_batch, total_frames=total_frames,
+                  device=cfg.device)
+    if kind == "single":
+        return Collector(make_env(parts, cfg.device), policy, **common)
+    if kind == "parallel_env":
+        n = cfg.collector.workers
+        sub = replace(parts, env=replace(parts.env, batch_size=max(1, parts.env.batch_size // n)))
+        fns = [functools.partial(make_env, replace(sub, seed=parts.seed + 101 * i), cfg.device) for i in range(n)]
+        return Collector(ParallelEnv(n, fns), policy, **common)
+    n = cfg.collector.workers
+    sub = replace(parts, env=replace(parts.env, batch_size=max(1, parts.env.batch_size // n)))
+    fns = [functools.partial(make_env, replace(sub, seed=parts.seed + 101 * i), cfg.device) for i in range(n)]
+    cls = MultiSyncCollector if kind == "multi_sync" else MultiAsyncCollector
+    return cls(fns, policy, **common)
+
+
+class StopFlag:
+    """SIGINT/SIGTERM set a flag; the loop checkpoints and exits at the end of the current batch."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self._old = {s: signal.signal(s, self._handle) for s in (signal.SIGINT, signal.SIGTERM)}
+
+    def _handle(self, signum: int, frame) -> None:
+        if self.signum is not None:  # a second signal: give up at once
+            raise KeyboardInterrupt
+        self.signum = signum
+
+    def restore(self) -> None:
+        for s, h in self._old.items():
+            signal.signal(s, h)
+
+
+class Trainer:
+    def __init__(self, cfg: TrainConfig, run_dir: Path):
+        self.cfg = cfg
+        self.run_dir = run_dir
+        torch.manual_seed(cfg.seed)
+        self.parts = train_parts(cfg)
+        probe: EnvBase = make_env(self.parts, cfg.device)
+        self.obs_size = probe.obs_size
+        self.action_spec = probe.action_spec
+        self.actor = make_actor(self.obs_size, self.action_spec, cfg.agent)
+        self.qvalue = make_qvalue(self.obs_size, self.action_spec.shape[-1], cfg.agent)
+        with torch.no_grad():  # materialise the networks' shapes once
+            td = probe.reset()
+            self.actor(td)
+            td.set("action", probe.action_spec.rand())
+            self.qvalue(td)
+        del probe
+        self.loss, self.target = make_loss(self.actor, self.qvalue, cfg.agent)
+        low, high = self.action_spec.space.low[0], self.action_spec.space.high[0]
+        self.explore = DecayingRandomPolicy(self.actor, low, high, cfg.agent)
+        self.policy = self.explore
+        self.optim = {
+            "actor": torch.optim.Adam(self.loss.actor_network_params.flatten_keys().values(), lr=cfg.agent.lr),
+            "qvalue": torch.optim.Adam(self.loss.qvalue_network_params.flatten_keys().values(), lr=cfg.agent.lr),
+            "alpha": torch.optim.Adam([self.loss.log_alpha], lr=cfg.agent.lr),
+        }
+        self.buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(cfg.agent.buffer_size),
+                                             batch_size=cfg.agent.batch_size)
+        self.frames = 0
+        self.updates = 0
+        self.logger = make_logger(cfg.logger, run_dir)
+        self.eval_env_parts, self.eval_scenarios = eval_parts(cfg)
+        self.history: list[dict] = []
+
+    # -------------------------------------------------------------- pieces
+
+    def update(self) -> dict[str, float]:
+        sample = self.buffer.sample()
+        losses = self.loss(sample)
+        total = losses["loss_actor"] + losses["loss_qvalue"] + losses["loss_alpha"]
+        for opt in self.optim.values():
+            opt.zero_grad()
+        total.backward()
+        torch.nn.utils.clip_grad_norm_(self.loss.parameters(), self.cfg.agent.max_grad_norm)
+        for opt in self.optim.values():
+            opt.step()
+        self.target.step()
+        self.updates += 1
+        return {k: float(v) for k, v in losses.items() if v.numel() == 1}
+
+    def evaluate(self) -> dict[str, float]:
+        env = SFWEnv(self.eval_env_parts, device=self.cfg.device)
+        with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+            res = run_episodes(env, lambda td: self.actor(td.clone()).get("action"), self.eval_scenarios)
+        out = {"eval/success": res.success.float().mean().item(), "eval/collision": res.collision.float().mean().item(),
+               "eval/return": res.episode_return.mean().item()}
+        return out
+
+    def baseline(self) -> dict[str, float]:
+        env = SFWEnv(self.eval_env_parts, device=self.cfg.device)
+        w = torch.tensor(self.cfg.planner.weights, dtype=torch.float32)
+        with torch.no_grad():
+            res = run_episodes(env, constant_weights(w), self.eval_scenarios)
+        return {"baseline_sfw/success": res.success.float().mean().item(),
+                "baseline_sfw/return": res.episode_return.mean().item()}
+
+    def state(self) -> dict:
+        return {"loss": self.loss.state_dict(), "actor": self.actor.state_dict(),
+                "optim": {k: o.state_dict() for k, o in self.optim.items()},
+                "frames": self.frames, "updates": self.updates, "history": json.dumps(self.history),
+                "torch_rng": torch.get_rng_state()}
+
+    def save(self) -> Path:
+        """Replay buffer first (to a temporary folder renamed into place), then the checkpoint that
+        names its size: a kill at any moment leaves a consistent previous pair."""
+        folder = self.run_dir / "checkpoints"
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = folder / f".buffer.tmp.{os.getpid()}"
+        shutil.rmtree(tmp, ignore_errors=True)
+        self.buffer.dumps(tmp)
+        old = folder / ".buffer.old"
+        shutil.rmtree(old, ignore_errors=True)
+        if (folder / "buffer").exists():
+            os.replace(folder / "buffer", old)
+        os.replace(tmp, folder / "buffer")
+        shutil.rmtree(old, ignore_errors=True)
+        state = self.state() | {"buffer_size": len(self.buffer)}
+        return save_checkpoint(folder, state, OmegaConf.to_yaml(OmegaConf.structured(self.cfg)), self.frames)
+
+    def restore(self, run: Path) -> None:
+        folder = run / "checkpoints" if (run / "checkpoints").is_dir() else run
+        state = load_checkpoint(folder)
+        try:
+            self.loss.load_state_dict(state["loss"])
+            for k, o in self.optim.items():
+                o.load_state_dict(state["optim"][k])
+        except (KeyError, RuntimeError, ValueError) as e:
+            raise CheckpointError(f"{state['_path']}: does not match this model/config "
+                                  f"({type(e).__name__}: {str(e).splitlines()[0][:160]})") from None
+        self.frames, self.updates = int(state["frames"]), int(state["updates"])
+        self.history = json.loads(state["history"])
+        torch.set_rng_state(state["torch_rng"])
+        if (folder / "buffer").exists():
+            self.buffer.loads(folder / "buffer")
+        if len(self.buffer) != int(state.get("buffer_size", len(self.buffer))):
+            raise CheckpointError(f"{folder / 'buffer'}: holds {len(self.buffer)} transitions, the checkpoint "
+                                  f"expects {state['buffer_size']}")
+        self.explore.set_frames(self.frames)
+        print(f"resumed from {state['_path']}: {self.frames} frames, {len(self.buffer)} transitions in the buffer")
+
+    # -------------------------------------------------------------- loop
+
+    def run(self) -> dict:
+        cfg = self.cfg
+        if cfg.resume:
+            self.restore(Path(cfg.resume))
+        remaining = cfg.collector.total_frames - self.frames
+        if remaining <= 0:
+            print(f"nothing to do: {self.frames} frames already trained")
+            return {}
+        baseline = self.baseline() if cfg.evaluation.baseline else {}
+        if baseline:
+            self.logger.log(baseline, self.frames)
+        collector = make_collector(cfg, self.parts, self.policy, remaining)
+        next_eval = (self.frames // cfg.evaluation.every_frames + 1) * cfg.evaluation.every_frames
+        next_ckpt = (self.frames // cfg.checkpoint_every_frames + 1) * cfg.checkpoint_every_frames
+        bar = tqdm(total=cfg.collector.total_frames, initial=self.frames, disable=not cfg.logger.progress,
+                   unit="frame", dynamic_ncols=True, file=sys.stdout)
+        start, last_eval = time.perf_counter(), {}
+        ep_success: list[float] = []
+        stop = StopFlag()
+        try:
+            for batch in collector:
+                batch = batch.reshape(-1)
+                self.frames += batch.numel()
+                self.buffer.extend(batch.cpu())
+                self.explore.set_frames(self.frames)
+                collector.update_policy_weights_()
+                done = batch.get(("next", "done")).squeeze(-1)
+                if done.any():
+                    ep_success += batch.get(("next", "info", "success"))[done].squeeze(-1).tolist()
+                    ep_success = ep_success[-100:]
+                logs: dict[str, float] = {}
+                if self.frames >= cfg.agent.warmup_frames and len(self.buffer) >= cfg.agent.batch_size:
+                    for _ in range(cfg.agent.updates_per_batch):
+                        logs = self.update()
+                fps = (self.frames) / max(time.perf_counter() - start, 1e-9)
+                logs.update({"train/reward": batch.get(("next", "reward")).mean().item(), "train/fps": fps,
+                             "train/random_prob": float(self.explore.p), "train/updates": self.updates})
+                if ep_success:
+                    logs["train/success"] = sum(ep_success) / len(ep_success)
+                if self.frames >= next_eval:
+                    last_eval = self.evaluate()
+                    logs.update(last_eval)
+                    next_eval += cfg.evaluation.every_frames
+                self.logger.log(logs, self.frames)
+                self.history.append({"frames": self.frames, **logs})
+                bar.update(batch.numel())
+                bar.set_postfix(fps=f"{fps:.0f}", success=f"{logs.get('train/success', 0):.2f}",
+                                eval=f"{last_eval.get('eval/success', float('nan')):.2f}")
+                if self.frames >= next_ckpt:
+                    self.save()
+                    next_ckpt += cfg.checkpoint_every_frames
+                if stop.signum is not None:
+                    break
+        finally:
+            bar.close()
+            collector.shutdown()
+            stop.restore()
+        if stop.signum is not None:
+            ckpt = self.save()
+            name = signal.Signals(stop.signum).name
+            print(f"{name}: stopped at {self.frames} frames; checkpoint {ckpt}; resume with resume={self.run_dir}",
+                  file=sys.stderr)
+            sys.exit(128 + stop.signum)
+        final = self.evaluate()
+        self.logger.log(final, self.frames)
+        self.history.append({"frames": self.frames, **final})
+        ckpt = self.save()
+        summary = {"frames": self.frames, "updates": self.updates, "checkpoint": str(ckpt),
+                   "logs": str(self.logger.path), "wall_s": time.perf_counter() - start, **baseline, **final}
+        (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+        return summary
+
+
+def discard_run_dir(run_dir: Path) -> None:
+    """Remove a run folder that holds nothing but Hydra's own files, so bad input leaves no half run."""
+    if not run_dir.is_dir():
+        return
+    ours = {".hydra", "train.log"}
+    if all(p.name in ours for p in run_dir.iterdir()):
+        shutil.rmtree(run_dir, ignore_errors=True)
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="train")
+def main(dcfg: DictConfig) -> None:
+    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    try:
+        cfg: TrainConfig = OmegaConf.to_object(dcfg)  # type: ignore[assignment]
+        validate_train(cfg)
+    except (ValueError, CheckpointError) as e:
+        discard_run_dir(run_dir)
+        print(f"config error: {e}", file=sys.stderr)
+        sys.exit(2)
+    summary = Trainer(cfg, run_dir).run()
+    print(f"run folder: {run_dir}")
+    for k in ("checkpoint", "logs"):
+        if k in summary:
+            print(f"{k}: {summary[k]}")
+    if summary:
+        print("evaluation: " + ", ".join(f"{k}={v:.3f}" for k, v in summary.items()
+                                         if k.startswith(("eval/", "baseline_")) and isinstance(v, float)))
 
 
 if __name__ == "__main__":

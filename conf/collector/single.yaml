@@ -1,0 +1,5 @@
+# Collection: single
+kind: single
+frames_per_batch: 256
+total_frames: 100000
+workers: 2

@@ -1,0 +1,2 @@
+backend: tensorboard
+progress: true

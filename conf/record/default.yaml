@@ -1,0 +1,3 @@
+mcap: false
+rrd: false
+max_episodes: 12

@@ -1,0 +1,4 @@
+# No suite: evaluate the scenarios selected by the `scenario` group.
+name: custom
+entries: []
+plot_episodes: []

@@ -1,0 +1,33 @@
+# Root config of `python -m sfw_rl.train`. Every group is typed by sfw_rl/config.py:TrainConfig
+# (train_schema): an unknown key or a wrong type fails before anything runs.
+defaults:
+  - train_schema
+  - sim: default
+  - planner: sfw
+  - env: default
+  - reward: paper
+  - weights: paper
+  - agent: sac
+  - collector: single
+  - logger: csv
+  - evaluation: default
+  - record: default
+  - _self_
+
+name: train
+seed: 0
+device: cpu  # cpu | cuda: one value moves simulator, planner and networks
+planner:
+  device: ${device}
+
+hydra:
+  run:
+    dir: outputs/${name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${name}/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+  job:
+    chdir: false
+    config:
+      override_dirname:
+        exclude_keys: [experiment, hydra.launcher, hydra/launcher]

@@ -1,0 +1,49 @@
+"""Checkpoints written atomically and loaded safely.
+
+A checkpoint is written to a temporary file in the same folder and renamed into place, so a process
+killed mid-write leaves the previous checkpoint intact. Loading uses ``torch.load(weights_only=True)``
+(no arbitrary code from a file) and refuses a corrupt or mismatched file with one line naming it.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import torch
+
+LATEST = "latest.pt"
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint is missing, corrupt or does not fit the model it is loaded into."""
+
+
+def save_checkpoint(folder: Path, state: dict, config_yaml: str, frames: int) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    payload = {"state": state, "config": config_yaml, "frames": frames, "format": 1}
+    final = folder / LATEST
+    tmp = folder / f".{LATEST}.tmp.{os.getpid()}"
+    with open(tmp, "wb") as f:
+        torch.save(payload, f)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, final)
+    return final
+
+
+def load_checkpoint(path: Path) -> dict:
+    """The ``state`` dict of a checkpoint file, or of ``<folder>/latest.pt`` for a folder."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / LATEST
+    if not path.exists():
+        raise CheckpointError(f"{path}: no checkpoint found")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as e:  # torch raises many types for a damaged zip/pickle
+        raise CheckpointError(f"{path}: corrupt or unreadable checkpoint ({type(e).__name__}: "
+                              f"{str(e).splitlines()[0][:120]})") from None
+    if not isinstance(payload, dict) or payload.get("format") != 1 or "state" not in payload:
+        raise CheckpointError(f"{path}: not an sfw_rl checkpoint (missing format/state)")
+    return payload["state"] | {"_config": payload.get("config", ""), "_path": str(path)}

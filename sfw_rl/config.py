@@ -1,0 +1,86 @@
+"""Structured-config schemas of the two Hydra apps, registered with Hydra's ConfigStore.
+
+``conf/train.yaml`` and ``conf/evaluate.yaml`` list ``train_schema`` / ``evaluate_schema`` first in their
+defaults, so every group is typed by the dataclasses below: an unknown key or a wrong type fails before
+any work starts, with Hydra's message naming the key. Range checks that types cannot express live in each
+schema's ``validate()``, called by :func:`validate_train`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from hydra.core.config_store import ConfigStore
+
+from sfw_rl.agent.config import CollectorConfig, LoggerConfig, SACConfig
+from sfw_rl.envs.config import EnvConfig, RewardConfig, WeightsConfig
+from sfw_rl.planner.config import PlannerConfig
+from sfw_rl.sim.config import SimConfig
+
+
+@dataclass
+class ScenarioSetConfig:
+    """Which scenarios rows are drawn from: named ones of a world, generated ones, or both."""
+
+    world: str = "default"
+    names: list[str] = field(default_factory=list)  # named scenarios of the world; empty = all (unless generated)
+    generated: int = 0  # number of generated training scenarios added (world must have a generator)
+    generator_seed: int = 0
+
+
+@dataclass
+class EvalConfig:
+    """Deterministic (mean-action) evaluation on held-out scenarios during training."""
+
+    world: str = "default"
+    scenarios: list[str] = field(default_factory=list)  # empty = every scenario of the world
+    runs: int = 2  # seeded runs per scenario (they differ by the scenario's randomisation)
+    every_frames: int = 20_000
+    baseline: bool = True  # also evaluate the static SFW weights once, for comparison
+
+
+@dataclass
+class RecordConfig:
+    mcap: bool = False  # write evaluated episodes to MCAP
+    rrd: bool = False  # and/or straight to Rerun .rrd
+    max_episodes: int = 12  # per evaluation
+
+
+@dataclass
+class TrainConfig:
+    name: str = "train"
+    seed: int = 0
+    device: str = "cpu"
+    checkpoint_every_frames: int = 20_000
+    resume: str | None = None  # a previous run folder to continue from
+    scenario: ScenarioSetConfig = field(default_factory=ScenarioSetConfig)
+    sim: SimConfig = field(default_factory=SimConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    env: EnvConfig = field(default_factory=EnvConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    weights: WeightsConfig = field(default_factory=WeightsConfig)
+    agent: SACConfig = field(default_factory=SACConfig)
+    collector: CollectorConfig = field(default_factory=CollectorConfig)
+    logger: LoggerConfig = field(default_factory=LoggerConfig)
+    evaluation: EvalConfig = field(default_factory=EvalConfig)
+    record: RecordConfig = field(default_factory=RecordConfig)
+
+
+def register() -> None:
+    cs = ConfigStore.instance()
+    cs.store(name="train_schema", node=TrainConfig)
+
+
+def validate_train(cfg: TrainConfig) -> None:
+    """Range checks of every group; raises ValueError with one line naming the field."""
+    cfg.sim.validate()
+    cfg.planner.validate()
+    cfg.weights.validate()
+    cfg.env.validate(cfg.sim.dt, cfg.planner.rate_hz)
+    cfg.agent.validate()
+    cfg.collector.validate()
+    cfg.logger.validate()
+    if cfg.checkpoint_every_frames <= 0:
+        raise ValueError(f"checkpoint_every_frames: must be > 0, got {cfg.checkpoint_every_frames}")
+    if cfg.evaluation.runs < 1:
+        raise ValueError(f"evaluation.runs: must be >= 1, got {cfg.evaluation.runs}")

@@ -1,0 +1,1 @@
+"""TorchRL environments around the simulator and the SFW planner."""

@@ -1,0 +1,74 @@
+"""Schemas of the env, reward and weight-range config groups (``conf/env``, ``conf/reward``, ``conf/weights``)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+WEIGHT_NAMES = ("distance", "heading", "velocity", "costmap", "social")  # action order w_d, w_h, w_v, w_o, w_s
+
+
+@dataclass
+class WeightsConfig:
+    """Ranges of the 5 planner weights the agent sets (paper Table 1), and the starting weights."""
+
+    low: list[float] = field(default_factory=lambda: [0.1, 0.1, 0.1, 0.5, 0.5])
+    high: list[float] = field(default_factory=lambda: [1.5, 1.0, 1.0, 3.0, 3.0])
+    initial: list[float] = field(default_factory=lambda: [1.0, 0.6, 0.8, 2.0, 2.0])  # the SFW weights
+
+    def validate(self) -> None:
+        for name in ("low", "high", "initial"):
+            v = getattr(self, name)
+            if len(v) != 5:
+                raise ValueError(f"weights.{name}: expected 5 values {WEIGHT_NAMES}, got {len(v)}")
+            if any(not math.isfinite(x) or x < 0 for x in v):
+                raise ValueError(f"weights.{name}: weights must be finite and >= 0, got {list(v)}")
+        for i, n in enumerate(WEIGHT_NAMES):
+            if self.low[i] > self.high[i]:
+                raise ValueError(f"weights.low[{i}] ({n}) = {self.low[i]} is above weights.high[{i}] = {self.high[i]}")
+            if not self.low[i] <= self.initial[i] <= self.high[i]:
+                raise ValueError(f"weights.initial[{i}] ({n}) = {self.initial[i]} lies outside "
+                                 f"[{self.low[i]}, {self.high[i]}]")
+
+
+@dataclass
+class RewardConfig:
+    """Reward coefficients (paper section 3.2) and the optional terms of the official code."""
+
+    c_d: float = 10.0  # progress toward the local goal
+    c_h: float = 0.4  # heading toward the local goal
+    c_v: float = 0.8  # speed (the paper gives no value; the official code uses 0.8)
+    c_o: float = 2.0  # LiDAR clearance
+    c_p: float = 2.0  # closest person (penalty)
+    c_s: float = 2.5  # social work (penalty)
+    collision: float = -400.0
+    goal_bonus: float = 0.0
+    timeout_penalty: float = 0.0
+    local_goal_distance: float = 2.0  # the local goal lies this far ahead on the global path
+    proximity_cap: float = 2.5  # r_p = min(1 / d_p, cap)
+    social_scale: float = 1.0  # r_s = min(scale * social work, cap)
+    social_cap: float = 1e9
+
+
+@dataclass
+class EnvConfig:
+    """How the RL env wraps simulator and planner."""
+
+    batch_size: int = 16
+    agent_period: float = 0.5  # seconds per agent step (2 Hz)
+    people_observed: int = 4
+    people_range: float = 5.0  # people further away are padded at this distance
+    goal_distance_scale: float = 20.0  # normalises the goal distance for the networks
+
+    def validate(self, sim_dt: float, planner_rate_hz: float) -> None:
+        if self.batch_size < 1:
+            raise ValueError(f"env.batch_size: must be >= 1, got {self.batch_size}")
+        if self.agent_period <= 0:
+            raise ValueError(f"env.agent_period: must be > 0, got {self.agent_period}")
+        plan_period = 1.0 / planner_rate_hz
+        for name, value, unit in (("env.agent_period", self.agent_period, plan_period),
+                                  ("planner.rate_hz period", plan_period, sim_dt)):
+            ratio = value / unit
+            if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+                raise ValueError(f"{name} = {value:g} s is not a whole multiple of {unit:g} s "
+                                 "(the planner period must divide the agent step, and the sim step the planner's)")

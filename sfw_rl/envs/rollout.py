@@ -1,0 +1,85 @@
+"""Run one episode per env row to its end, for evaluation: any weight policy, fixed scenario per row."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.envs.utils import step_mdp
+
+from .sfw_env import SFWEnv
+
+WeightPolicy = Callable[[TensorDictBase], torch.Tensor]
+
+
+@dataclass
+class EpisodeBatch:
+    """Outcome of one episode per row, and (if the env traced) every planner cycle stacked ``[T, B, ...]``."""
+
+    scenario: torch.Tensor  # [B] bank index
+    success: torch.Tensor  # [B] bool
+    collision: torch.Tensor
+    timeout: torch.Tensor
+    episode_return: torch.Tensor
+    time: torch.Tensor  # sim seconds until the episode ended
+    trace: dict[str, torch.Tensor]
+    goal: torch.Tensor  # [B,2]
+    time_limit: torch.Tensor
+    paths: list
+
+    @property
+    def valid(self) -> torch.Tensor:
+        """[T,B]: snapshots up to and including the first one taken after the episode ended."""
+        active = self.trace["active"]
+        first = torch.ones_like(active[:1])
+        return torch.cat((first, active[:-1]), 0)
+
+
+def constant_weights(weights: torch.Tensor) -> WeightPolicy:
+    """A policy that always answers the same weights [5] (the static SFW and DWA baselines)."""
+
+    def policy(td: TensorDictBase) -> torch.Tensor:
+        return weights.to(td.device).expand(*td.batch_size, weights.shape[-1])
+
+    return policy
+
+
+def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_agent_steps: int | None = None
+                 ) -> EpisodeBatch:
+    """Reset every row to ``scenario`` [B] and step until all rows are done (no auto-reset)."""
+    env.fixed_scenarios = scenario.to(env.device)
+    try:
+        td = env.reset()
+    finally:
+        env.fixed_scenarios = None
+    b = env.batch_size[0]
+    st = env.sim.state
+    goal, time_limit = st.goal.clone(), st.time_limit.clone()
+    paths = env.sim.global_paths()
+    limit = max_agent_steps or int(time_limit.max().item() / env.parts.env.agent_period) + 2
+    finished = torch.zeros(b, dtype=torch.bool, device=env.device)
+    out = {k: torch.zeros(b, device=env.device) for k in ("success", "collision", "timeout", "return", "time")}
+    for _ in range(limit):
+        td.set("action", policy(td))
+        td = env.step(td)
+        nxt = td.get("next")
+        reward = nxt.get("reward").squeeze(-1)
+        out["return"] = torch.where(finished, out["return"], out["return"] + reward)
+        done = nxt.get("done").squeeze(-1)
+        newly = done & ~finished
+        info = nxt.get("info")
+        for k in ("success", "collision", "timeout"):
+            out[k] = torch.where(newly, info.get(k).squeeze(-1), out[k])
+        out["time"] = torch.where(newly, info.get("episode_time").squeeze(-1), out["time"])
+        finished |= done
+        if bool(finished.all()):
+            break
+        td = step_mdp(td)
+    if env.trace_enabled and env.trace:
+        env._record_final()
+    trace = {k: torch.stack([s[k] for s in env.trace]) for k in env.trace[0]} if env.trace else {}
+    return EpisodeBatch(scenario=scenario.clone(), success=out["success"].bool(), collision=out["collision"].bool(),
+                        timeout=out["timeout"].bool(), episode_return=out["return"], time=out["time"], trace=trace,
+                        goal=goal, time_limit=time_limit, paths=paths)

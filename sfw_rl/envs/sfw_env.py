@@ -1,0 +1,219 @@
+"""``SFWEnv``: the SFW-SAC task as a batched TorchRL ``EnvBase``.
+
+One env step is one agent decision (0.5 s by default): the action is the planner's 5 cost weights
+[w_d, w_h, w_v, w_o, w_s]; in between, the SFW planner runs at its own rate in closed loop with the
+simulator. All ``B`` rows step together as one tensor program; finished rows are reset by TorchRL's
+partial ``_reset`` mask while the others go on.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from sfw_rl.planner.config import PlannerConfig
+from sfw_rl.planner.perception import perceive
+from sfw_rl.planner.sfw import SFWPlanner
+from sfw_rl.sim import lidar
+from sfw_rl.sim.config import SimConfig
+from sfw_rl.sim.simulator import Simulator
+from sfw_rl.sim.world import Scenario, World
+
+from .config import EnvConfig, RewardConfig, WeightsConfig
+from .observation import normalise, observe
+from .reward import TERMS, reward_terms
+
+INFO_KEYS = (*TERMS, "social_work", "success", "collision", "timeout", "episode_time")
+
+
+@dataclass
+class EnvParts:
+    """Everything an env is built from; picklable, so worker processes can rebuild the env."""
+
+    world: World
+    scenarios: Sequence[str | Scenario] | None = None
+    sim: SimConfig = field(default_factory=SimConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    env: EnvConfig = field(default_factory=EnvConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    weights: WeightsConfig = field(default_factory=WeightsConfig)
+    seed: int = 0
+
+
+class SFWEnv(EnvBase):
+    """Batched SFW-SAC environment (batch_size ``[B]``)."""
+
+    batch_locked = True
+
+    def __init__(self, parts: EnvParts, device: str | torch.device | None = None, clamp_actions: bool = True,
+                 trace: bool = False, trace_candidates: bool = False):
+        """``clamp_actions`` keeps weights inside the configured ranges (off for baselines such as DWA,
+        whose social weight 0 lies below the agent's range); ``trace`` records every planner cycle for
+        metrics and recordings, ``trace_candidates`` also the candidate rollouts (memory: T x B x C x K)."""
+        cfg = parts.env
+        device = torch.device(device or parts.sim.device)
+        parts.weights.validate()
+        cfg.validate(parts.sim.dt, parts.planner.rate_hz)
+        super().__init__(device=device, batch_size=torch.Size([cfg.batch_size]))
+        self.parts = parts
+        sim_cfg = parts.sim
+        sim_cfg.seed = parts.seed
+        self.sim = Simulator(parts.world, sim_cfg, cfg.batch_size, parts.scenarios, device)
+        self.planner = SFWPlanner(parts.planner, self.sim.wt)
+        self.planner_steps = round(cfg.agent_period * parts.planner.rate_hz)
+        self.sim_steps_per_plan = round(1.0 / (parts.planner.rate_hz * sim_cfg.dt))
+        f = dict(device=device, dtype=torch.float32)
+        self.w_low = torch.tensor(parts.weights.low, **f)
+        self.w_high = torch.tensor(parts.weights.high, **f)
+        self.w_init = torch.tensor(parts.weights.initial, **f)
+        self.prev_weights = self.w_init.expand(cfg.batch_size, 5).clone()
+        self.ep_return = torch.zeros(cfg.batch_size, **f)
+        self.clamp_actions = clamp_actions
+        self.trace_enabled = trace or trace_candidates
+        self.trace_candidates = trace_candidates
+        self.trace: list[dict[str, torch.Tensor]] = []
+        self.fixed_scenarios: torch.Tensor | None = None
+        self._make_specs()
+
+    # ------------------------------------------------------------------ specs
+
+    def _make_specs(self) -> None:
+        b = self.batch_size
+        n_obs = 2 + 5 + 4 * self.parts.env.people_observed + self.sim.cfg.lidar.sectors
+        self.obs_size = n_obs
+        info = Composite({k: Unbounded(shape=(*b, 1), device=self.device) for k in INFO_KEYS}, shape=b,
+                         device=self.device)
+        self.observation_spec = Composite(
+            observation=Unbounded(shape=(*b, n_obs), device=self.device),
+            observation_raw=Unbounded(shape=(*b, n_obs), device=self.device),
+            info=info,
+            shape=b,
+            device=self.device,
+        )
+        self.action_spec = Bounded(low=self.w_low.expand(*b, 5), high=self.w_high.expand(*b, 5),
+                                   shape=(*b, 5), device=self.device)
+        self.reward_spec = Unbounded(shape=(*b, 1), device=self.device)
+        self.done_spec = Composite(
+            done=Categorical(2, shape=(*b, 1), dtype=torch.bool, device=self.device),
+            terminated=Categorical(2, shape=(*b, 1), dtype=torch.bool, device=self.device),
+            truncated=Categorical(2, shape=(*b, 1), dtype=torch.bool, device=self.device),
+            shape=b,
+            device=self.device,
+        )
+
+    # ------------------------------------------------------------------ helpers
+
+    def _observation(self, ranges: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        st, cfg = self.sim.state, self.parts.env
+        sectors = lidar.sectors(ranges, self.sim.cfg.lidar.sectors)
+        raw = observe(st.pose, st.goal, self.prev_weights, st.ped_pos, st.ped_vel, st.ped_mask, sectors,
+                      cfg.people_observed, cfg.people_range)
+        norm = normalise(raw, self.w_low, self.w_high, cfg.people_observed, cfg.people_range,
+                         self.sim.cfg.lidar.max_range, cfg.goal_distance_scale)
+        return norm, raw
+
+    def _empty_info(self) -> TensorDict:
+        return TensorDict({k: torch.zeros(*self.batch_size, 1, device=self.device) for k in INFO_KEYS},
+                          batch_size=self.batch_size, device=self.device)
+
+    # ------------------------------------------------------------------ EnvBase API
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        mask = None
+        if tensordict is not None and "_reset" in tensordict.keys():
+            mask = tensordict.get("_reset").reshape(self.batch_size)
+        all_rows = mask is None or bool(mask.all())
+        self.sim.reset(None if all_rows else mask, self.fixed_scenarios)
+        if all_rows:
+            self.trace = []
+        m = torch.ones(self.batch_size, dtype=torch.bool, device=self.device) if mask is None else mask
+        self.prev_weights = torch.where(m.unsqueeze(-1), self.w_init, self.prev_weights)
+        self.ep_return = torch.where(m, torch.zeros_like(self.ep_return), self.ep_return)
+        obs, raw = self._observation(self.sim.scan())
+        done = torch.zeros(*self.batch_size, 1, dtype=torch.bool, device=self.device)
+        return TensorDict(
+            {"observation": obs, "observation_raw": raw, "info": self._empty_info(), "done": done,
+             "terminated": done.clone(), "truncated": done.clone()},
+            batch_size=self.batch_size, device=self.device,
+        )
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        sim, st = self.sim, self.sim.state
+        weights = tensordict.get("action").to(self.device)
+        if self.clamp_actions:
+            weights = torch.maximum(torch.minimum(weights, self.w_high), self.w_low)
+        rcfg = self.parts.reward
+        local_goal = sim.waypoint(rcfg.local_goal_distance)
+        prev_dist = torch.linalg.vector_norm(local_goal - st.pose[:, :2], dim=-1)
+        work = torch.zeros(self.batch_size, device=self.device)
+        for _ in range(self.planner_steps):
+            ranges = sim.scan()
+            step_work = sim.social_work(ranges, self.planner.sfm)
+            work = work + step_work
+            out = self.planner.plan(perceive(sim, ranges, self.parts.planner), weights, self.trace_candidates)
+            if self.trace_enabled:
+                self._record(out.cmd, out.costs, weights, step_work, ranges)
+                if self.trace_candidates:
+                    self.trace[-1]["candidates"] = out.trajectories.float()
+                    self.trace[-1]["candidate_costs"] = out.total[:, : out.trajectories.shape[1]].float()
+            for _ in range(self.sim_steps_per_plan):
+                sim.step(out.cmd)
+        work = work / self.planner_steps
+        ranges = sim.scan()
+        st = sim.state
+        dist = torch.linalg.vector_norm(local_goal - st.pose[:, :2], dim=-1)
+        person = torch.linalg.vector_norm(st.ped_pos - st.pose[:, None, :2], dim=-1)
+        person = torch.where(st.ped_mask, person, torch.full_like(person, float("inf"))).amin(-1) \
+            if st.ped_mask.shape[1] else torch.full_like(dist, float("inf"))
+        terms = reward_terms(rcfg, prev_dist, dist, st.pose, local_goal, st.vel[:, 0], self.sim.cfg.robot.v_max,
+                             ranges.amin(-1), self.sim.cfg.lidar.max_range, person, work, st.collided, st.reached,
+                             st.timed_out)
+        self.prev_weights = weights
+        obs, raw = self._observation(ranges)
+        reward = terms.pop("reward")
+        self.ep_return = self.ep_return + reward
+        if self.trace_enabled:  # the agent step's reward terms, held over its planner cycles
+            for snap in self.trace[-self.planner_steps:]:
+                snap.update({f"reward/{k}": v for k, v in terms.items()} | {"reward/total": reward})
+        info = {k: v.unsqueeze(-1) for k, v in terms.items()}
+        info["social_work"] = work.unsqueeze(-1)
+        info["success"] = (st.reached & ~st.collided).float().unsqueeze(-1)
+        info["collision"] = st.collided.float().unsqueeze(-1)
+        info["timeout"] = st.timed_out.float().unsqueeze(-1)
+        info["episode_time"] = st.t.unsqueeze(-1)
+        terminated = (st.collided | st.reached).unsqueeze(-1)
+        truncated = (st.timed_out & ~st.collided & ~st.reached).unsqueeze(-1)
+        return TensorDict(
+            {"observation": obs, "observation_raw": raw, "reward": reward.unsqueeze(-1),
+             "info": TensorDict(info, batch_size=self.batch_size, device=self.device),
+             "done": terminated | truncated, "terminated": terminated, "truncated": truncated},
+            batch_size=self.batch_size, device=self.device,
+        )
+
+    def _record(self, cmd: torch.Tensor, costs: torch.Tensor, weights: torch.Tensor, work: torch.Tensor,
+                ranges: torch.Tensor) -> None:
+        """Snapshot of every row at a planner cycle (before the command is applied), for metrics and logs."""
+        st = self.sim.state
+        self.trace.append({
+            "t": st.t.clone(), "pose": st.pose.clone(), "vel": st.vel.clone(), "cmd": cmd.clone(),
+            "people_pos": st.ped_pos.clone(), "people_vel": st.ped_vel.clone(), "people_mask": st.ped_mask.clone(),
+            "weights": weights.clone(), "costs": costs.clone(), "social_work": work.clone(),
+            "lidar": ranges.clone(), "active": ~st.done, "collided_wall": st.collided_wall.clone(),
+        })
+
+    def _record_final(self) -> None:
+        """The state after the last step, so traces end with each episode's final pose."""
+        last = self.trace[-1]
+        ranges = self.sim.scan()
+        self._record(torch.zeros_like(last["cmd"]), torch.zeros_like(last["costs"]), last["weights"],
+                     self.sim.social_work(ranges, self.planner.sfm), ranges)
+        self.trace[-1].update({k: torch.zeros_like(v) for k, v in last.items() if k not in self.trace[-1]})
+
+    def _set_seed(self, seed: int | None) -> None:
+        if seed is not None:
+            self.sim.generator.manual_seed(int(seed))

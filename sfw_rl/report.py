@@ -1,0 +1,118 @@
+"""Evaluation report: the paper-style table (Markdown + CSV), per-run CSV, proxemics chart, trajectory plots."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import torch
+
+from sfw_rl.metrics import PROXEMICS_BANDS
+from sfw_rl.stats import bootstrap_ci
+
+if TYPE_CHECKING:
+    from sfw_rl.evaluate import EvaluateConfig, WorldResult
+
+# (metric key, column title, scale, success-only like the paper's table)
+COLUMNS = (
+    ("success", "Success %", 100.0, False),
+    ("time_to_goal", "Time [s]", 1.0, True),
+    ("path_length", "PL [m]", 1.0, True),
+    ("avg_speed", "v_avg [m/s]", 1.0, True),
+    ("sw_step", "SW_step", 1.0, True),
+    *((f"proxemics_{b}", f"{b} %", 1.0, False) for b in PROXEMICS_BANDS),
+    ("person_collisions", "person coll.", 1.0, False),
+    ("min_dist_people", "min dist [m]", 1.0, False),
+)
+
+
+def _fmt(x: float, digits: int = 2) -> str:
+    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
+
+
+def _cell(values: torch.Tensor, success: torch.Tensor, scale: float, success_only: bool) -> float:
+    v = values.double()
+    if success_only:
+        v = v[success]
+    v = v[~torch.isnan(v)]
+    return float(v.mean() * scale) if v.numel() else float("nan")
+
+
+def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path, elapsed: float) -> dict:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows: list[dict] = []  # one per run
+    for res in results:
+        m = {k: v.detach().cpu() for k, v in res.metrics.items()}
+        for i, (name, method, run) in enumerate(zip(res.names, res.methods, res.runs, strict=True)):
+            rows.append({"world": res.world, "episode": name, "method": method, "run": run,
+                         "success": bool(res.batch.success[i]), "collision": bool(res.batch.collision[i]),
+                         "timeout": bool(res.batch.timeout[i]),
+                         **{k: float(v[i]) for k, v in m.items() if k != "success"}})
+    with open(out_dir / "runs.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    episodes = list(dict.fromkeys(r["episode"] for r in rows))
+    table: list[dict] = []
+    for ep in episodes:
+        for me in methods:
+            sel = [r for r in rows if r["episode"] == ep and r["method"] == me]
+            succ = torch.tensor([r["success"] for r in sel])
+            entry = {"episode": ep, "method": me, "runs": len(sel)}
+            for key, title, scale, so in COLUMNS:
+                vals = torch.tensor([float(r["success"]) if key == "success" else r[key] for r in sel])
+                entry[title] = _cell(vals, succ, scale, so)
+            table.append(entry)
+    averages: list[dict] = []
+    for me in methods:
+        per_ep = [t for t in table if t["method"] == me]
+        sel = [r for r in rows if r["method"] == me]
+        succ = torch.tensor([r["success"] for r in sel])
+        avg = {"episode": "average", "method": me, "runs": len(sel)}
+        for key, title, scale, so in COLUMNS:
+            vals = torch.tensor([t[title] for t in per_ep], dtype=torch.float64)
+            vals = vals[~torch.isnan(vals)]
+            avg[title] = float(vals.mean()) if vals.numel() else float("nan")
+            run_vals = torch.tensor([float(r["success"]) if key == "success" else r[key] for r in sel])
+            if so:
+                run_vals = run_vals[succ]
+            mean, lo, hi = bootstrap_ci(run_vals * scale, n_boot=cfg.n_boot, seed=cfg.seed)
+            avg[f"{title} CI"] = (lo, hi)
+        averages.append(avg)
+
+    titles = [c[1] for c in COLUMNS]
+    with open(out_dir / "table.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["episode", "method", "runs", *titles, *(f"{t} ci_low" for t in titles),
+                    *(f"{t} ci_high" for t in titles)])
+        for t in table:
+            w.writerow([t["episode"], t["method"], t["runs"], *(t[k] for k in titles)])
+        for a in averages:
+            w.writerow([a["episode"], a["method"], a["runs"], *(a[k] for k in titles),
+                        *(a[f"{k} CI"][0] for k in titles), *(a[f"{k} CI"][1] for k in titles)])
+    md = [f"# Evaluation: suite `{cfg.suite.name}`, methods {', '.join(methods)}, {cfg.runs} run(s) per episode",
+          "", f"Time, path length, speed and SW_step are averaged over successful runs ('-': none). "
+          f"Wall time {elapsed:.1f} s.", "", "| Episode | Method | " + " | ".join(titles) + " |",
+          "|---|---|" + "---|" * len(titles)]
+    for t in table:
+        md.append(f"| {t['episode']} | {t['method']} | " + " | ".join(_fmt(t[k]) for k in titles) + " |")
+    for a in averages:
+        md.append(f"| **average** | **{a['method']}** | " + " | ".join(
+            f"{_fmt(a[k])} [{_fmt(a[k + ' CI'][0])}, {_fmt(a[k + ' CI'][1])}]" for k in titles) + " |")
+    (out_dir / "table.md").write_text("\n".join(md) + "\n")
+    summary = {"elapsed_s": elapsed, "methods": methods, "episodes": episodes,
+               "average": {a["method"]: {k: a[k] for k in titles} for a in averages}}
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    if cfg.plots:
+        from sfw_rl.plots import proxemics_chart, trajectory_plots
+
+        proxemics_chart(rows, methods, out_dir / "proxemics.png")
+        trajectory_plots(results, cfg.suite.plot_episodes or episodes[:4], out_dir)
+    print("\n".join(md))
+    print(f"\nreport: {out_dir / 'table.md'} (csv: table.csv, runs.csv)")
+    return summary
