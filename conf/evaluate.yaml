@@ -10,6 +10,7 @@ defaults:
   - weights: paper
   - scenario: default
   - suite: none
+  - record: default
   - _self_
 
 name: evaluate

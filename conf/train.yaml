@@ -2,6 +2,7 @@
 # (train_schema): an unknown key or a wrong type fails before anything runs.
 defaults:
   - train_schema
+  - scenario: train
   - sim: default
   - planner: sfw
   - env: default

@@ -16,26 +16,17 @@ from sfw_rl.agent.config import CollectorConfig, LoggerConfig, SACConfig
 from sfw_rl.envs.config import EnvConfig, RewardConfig, WeightsConfig
 from sfw_rl.planner.config import PlannerConfig
 from sfw_rl.sim.config import SimConfig
-
-
-@dataclass
-class ScenarioSetConfig:
-    """Which scenarios rows are drawn from: named ones of a world, generated ones, or both."""
-
-    world: str = "default"
-    names: list[str] = field(default_factory=list)  # named scenarios of the world; empty = all (unless generated)
-    generated: int = 0  # number of generated training scenarios added (world must have a generator)
-    generator_seed: int = 0
+from sfw_rl.worlds.generator import EpisodeRef, ScenarioConfig
 
 
 @dataclass
 class EvalConfig:
     """Deterministic (mean-action) evaluation on held-out scenarios during training."""
 
-    world: str = "default"
-    scenarios: list[str] = field(default_factory=list)  # empty = every scenario of the world
+    episodes: list[EpisodeRef] = field(default_factory=list)  # empty = every scenario of the default world
     runs: int = 2  # seeded runs per scenario (they differ by the scenario's randomisation)
     every_frames: int = 20_000
+    max_agent_steps: int = 0  # cut evaluation episodes after this many agent steps (0: their time limit)
     baseline: bool = True  # also evaluate the static SFW weights once, for comparison
 
 
@@ -53,7 +44,7 @@ class TrainConfig:
     device: str = "cpu"
     checkpoint_every_frames: int = 20_000
     resume: str | None = None  # a previous run folder to continue from
-    scenario: ScenarioSetConfig = field(default_factory=ScenarioSetConfig)
+    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
     sim: SimConfig = field(default_factory=SimConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     env: EnvConfig = field(default_factory=EnvConfig)

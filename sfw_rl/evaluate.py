@@ -23,7 +23,7 @@ from tensordict import TensorDictBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from sfw_rl.checkpoint import CheckpointError
-from sfw_rl.config import RecordConfig, ScenarioSetConfig
+from sfw_rl.config import RecordConfig
 from sfw_rl.envs.config import EnvConfig, RewardConfig, WeightsConfig
 from sfw_rl.envs.rollout import EpisodeBatch, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
@@ -31,26 +31,11 @@ from sfw_rl.metrics import METRIC_KEYS, Trajectories, compute_metrics
 from sfw_rl.planner.config import PlannerConfig
 from sfw_rl.policy_io import load_policy
 from sfw_rl.report import write_report
-from sfw_rl.scenario_sets import build_scenarios
 from sfw_rl.sim.config import SimConfig
-from sfw_rl.sim.world import load_world
+from sfw_rl.sim.world import Scenario, World
+from sfw_rl.worlds.generator import ScenarioConfig, resolve_scenarios
 
 METHODS = ("planner", "dwa", "sfw", "sfw_sac", "static_best")
-
-
-@dataclass
-class SuiteEntry:
-    world: str = "default"
-    scenarios: list[str] = field(default_factory=list)
-
-
-@dataclass
-class SuiteConfig:
-    """A named list of (world, scenarios); empty = use the ``scenario`` group instead."""
-
-    name: str = "custom"
-    entries: list[SuiteEntry] = field(default_factory=list)
-    plot_episodes: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -64,8 +49,9 @@ class EvaluateConfig:
     static_best: list[float] = field(default_factory=lambda: [1.0, 0.6, 0.8, 2.0, 2.0])
     n_boot: int = 1000
     plots: bool = True
-    scenario: ScenarioSetConfig = field(default_factory=ScenarioSetConfig)
-    suite: SuiteConfig = field(default_factory=SuiteConfig)
+    suite_name: str = "custom"  # set by the suite group (e.g. suite=paper)
+    plot_episodes: list[str] = field(default_factory=list)  # empty = the first four
+    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
     sim: SimConfig = field(default_factory=SimConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     env: EnvConfig = field(default_factory=EnvConfig)
@@ -99,12 +85,6 @@ def method_weights(cfg: EvaluateConfig, method: str) -> torch.Tensor | None:
     return None if method == "sfw_sac" else torch.tensor(table[method], dtype=torch.float32)
 
 
-def suite_entries(cfg: EvaluateConfig) -> list[SuiteEntry]:
-    if cfg.suite.entries:
-        return list(cfg.suite.entries)
-    return [SuiteEntry(world=cfg.scenario.world, scenarios=list(cfg.scenario.names))]
-
-
 @dataclass
 class WorldResult:
     world: str
@@ -115,17 +95,16 @@ class WorldResult:
     metrics: dict[str, torch.Tensor]
 
 
-def evaluate_world(cfg: EvaluateConfig, entry: SuiteEntry, policy) -> WorldResult:
-    world = load_world(entry.world, cfg.sim.robot.radius)
-    scen_cfg = replace(cfg.scenario, world=entry.world, names=list(entry.scenarios), generated=0)
-    scenarios = build_scenarios(world, scen_cfg)
-    names = [s if isinstance(s, str) else s.name for s in scenarios]
+def evaluate_world(cfg: EvaluateConfig, world: World, scenarios: list[Scenario], policy,
+                   out_dir: Path | None = None) -> WorldResult:
+    names = [s.name for s in scenarios]
     rows = [(m, si, r) for m in cfg.methods for si in range(len(scenarios)) for r in range(cfg.runs)]
     env_cfg = replace(cfg.env, batch_size=len(rows))
     # the seed depends on the world only, so adding a method does not change the other methods' runs
     parts = EnvParts(world=world, scenarios=scenarios, sim=replace(cfg.sim), planner=cfg.planner, env=env_cfg,
                      reward=cfg.reward, weights=cfg.weights, seed=cfg.seed)
-    env = SFWEnv(parts, device=cfg.device, clamp_actions=False, trace=True)
+    recording = out_dir is not None and (cfg.record.mcap or cfg.record.rrd)
+    env = SFWEnv(parts, device=cfg.device, clamp_actions=False, trace=True, trace_candidates=recording)
     row_weights = torch.zeros(len(rows), 5)
     learned = torch.zeros(len(rows), dtype=torch.bool)
     for i, (m, _, _) in enumerate(rows):
@@ -148,7 +127,14 @@ def evaluate_world(cfg: EvaluateConfig, entry: SuiteEntry, policy) -> WorldResul
     env.sim.generator.manual_seed(cfg.seed)
     batch = run_episodes(env, act, scen_idx)
     metrics = episode_metrics(env, batch)
-    return WorldResult(entry.world, [names[si] for _, si, _ in rows], [m for m, _, _ in rows],
+    if recording:
+        from sfw_rl.record import write_batch
+
+        first_runs = [i for i, (_, _, r) in enumerate(rows) if r == 0][: cfg.record.max_episodes]
+        write_batch(batch, env, out_dir / "recordings", mcap=cfg.record.mcap, rrd=cfg.record.rrd,
+                    max_episodes=cfg.record.max_episodes, methods=[m for m, _, _ in rows], metrics=metrics,
+                    meta={"config": OmegaConf.to_container(OmegaConf.structured(cfg))}, rows=first_runs)
+    return WorldResult(world.name, [names[si] for _, si, _ in rows], [m for m, _, _ in rows],
                        [r for _, _, r in rows], batch, metrics)
 
 
@@ -172,7 +158,8 @@ def episode_metrics(env: SFWEnv, batch: EpisodeBatch) -> dict[str, torch.Tensor]
 def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
     policy = load_policy(cfg.checkpoint, cfg.device) if "sfw_sac" in cfg.methods else None
     start = time.perf_counter()
-    results = [evaluate_world(cfg, e, policy) for e in suite_entries(cfg)]
+    groups = resolve_scenarios(cfg.scenario, cfg.sim.robot.radius)
+    results = [evaluate_world(cfg, world, scenarios, policy, out_dir) for world, scenarios in groups]
     elapsed = time.perf_counter() - start
     summary = write_report(cfg, results, out_dir, elapsed)
     return summary

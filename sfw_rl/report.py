@@ -95,7 +95,7 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
         for a in averages:
             w.writerow([a["episode"], a["method"], a["runs"], *(a[k] for k in titles),
                         *(a[f"{k} CI"][0] for k in titles), *(a[f"{k} CI"][1] for k in titles)])
-    md = [f"# Evaluation: suite `{cfg.suite.name}`, methods {', '.join(methods)}, {cfg.runs} run(s) per episode",
+    md = [f"# Evaluation: suite `{cfg.suite_name}`, methods {', '.join(methods)}, {cfg.runs} run(s) per episode",
           "", f"Time, path length, speed and SW_step are averaged over successful runs ('-': none). "
           f"Wall time {elapsed:.1f} s.", "", "| Episode | Method | " + " | ".join(titles) + " |",
           "|---|---|" + "---|" * len(titles)]
@@ -112,7 +112,7 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
         from sfw_rl.plots import proxemics_chart, trajectory_plots
 
         proxemics_chart(rows, methods, out_dir / "proxemics.png")
-        trajectory_plots(results, cfg.suite.plot_episodes or episodes[:4], out_dir)
+        trajectory_plots(results, cfg.plot_episodes or episodes[:4], out_dir)
     print("\n".join(md))
     print(f"\nreport: {out_dir / 'table.md'} (csv: table.csv, runs.csv)")
     return summary

@@ -34,8 +34,7 @@ from sfw_rl.config import TrainConfig, register, validate_train
 from sfw_rl.envs.rollout import constant_weights, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
 from sfw_rl.logging_utils import make_logger
-from sfw_rl.scenario_sets import build_scenarios
-from sfw_rl.sim.world import load_world
+from sfw_rl.worlds.generator import ScenarioConfig, resolve_scenarios
 
 register()
 
@@ -46,21 +45,26 @@ def make_env(parts: EnvParts, device: str = "cpu") -> SFWEnv:
 
 
 def train_parts(cfg: TrainConfig) -> EnvParts:
-    world = load_world(cfg.scenario.world, cfg.sim.robot.radius)
-    scenarios = build_scenarios(world, cfg.scenario)
+    groups = resolve_scenarios(cfg.scenario, cfg.sim.robot.radius)
+    if len(groups) != 1:
+        raise ValueError(f"scenario: training draws from one world, this set spans {len(groups)} "
+                         f"({', '.join(w.name for w, _ in groups)})")
+    world, scenarios = groups[0]
     return EnvParts(world=world, scenarios=scenarios, sim=cfg.sim, planner=cfg.planner, env=cfg.env,
                     reward=cfg.reward, weights=cfg.weights, seed=cfg.seed)
 
 
-def eval_parts(cfg: TrainConfig) -> tuple[EnvParts, torch.Tensor]:
-    """Held-out evaluation env parts and the scenario index of each row (every scenario x runs)."""
-    world = load_world(cfg.evaluation.world, cfg.sim.robot.radius)
-    names = list(cfg.evaluation.scenarios) or list(world.scenarios)
+def eval_parts(cfg: TrainConfig) -> list[tuple[EnvParts, torch.Tensor]]:
+    """Held-out evaluation env parts per world and the scenario index of each row (scenario x runs)."""
+    refs = ScenarioConfig(source="named", world=cfg.scenario.world, episodes=list(cfg.evaluation.episodes))
     runs = cfg.evaluation.runs
-    env_cfg = replace(cfg.env, batch_size=len(names) * runs)
-    parts = EnvParts(world=world, scenarios=names, sim=replace(cfg.sim), planner=cfg.planner, env=env_cfg,
-                     reward=cfg.reward, weights=cfg.weights, seed=cfg.seed + 1_000_003)
-    return parts, torch.arange(len(names)).repeat_interleave(runs)
+    out = []
+    for world, scenarios in resolve_scenarios(refs, cfg.sim.robot.radius):
+        env_cfg = replace(cfg.env, batch_size=len(scenarios) * runs)
+        parts = EnvParts(world=world, scenarios=scenarios, sim=replace(cfg.sim), planner=cfg.planner, env=env_cfg,
+                         reward=cfg.reward, weights=cfg.weights, seed=cfg.seed + 1_000_003)
+        out.append((parts, torch.arange(len(scenarios)).repeat_interleave(runs)))
+    return out
 
 
 def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int):
@@ -129,7 +133,7 @@ class Trainer:
         self.frames = 0
         self.updates = 0
         self.logger = make_logger(cfg.logger, run_dir)
-        self.eval_env_parts, self.eval_scenarios = eval_parts(cfg)
+        self.eval_sets = eval_parts(cfg)
         self.history: list[dict] = []
 
     # -------------------------------------------------------------- pieces
@@ -148,21 +152,33 @@ class Trainer:
         self.updates += 1
         return {k: float(v) for k, v in losses.items() if v.numel() == 1}
 
+    def _held_out(self, policy, prefix: str) -> dict[str, float]:
+        """Success, collision rate and return of ``policy`` on every held-out episode x run; with
+        ``record.mcap`` / ``record.rrd`` the episodes are also written under ``recordings/``."""
+        rec = self.cfg.record
+        recording = rec.mcap or rec.rrd
+        results = []
+        for parts, scenarios in self.eval_sets:
+            env = SFWEnv(parts, device=self.cfg.device, trace_candidates=recording)
+            with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+                batch = run_episodes(env, policy, scenarios, self.cfg.evaluation.max_agent_steps or None)
+            results.append(batch)
+            if recording:
+                from sfw_rl.record import write_batch
+
+                write_batch(batch, env, self.run_dir / "recordings" / f"{prefix}_{self.frames:08d}", mcap=rec.mcap,
+                            rrd=rec.rrd, max_episodes=rec.max_episodes, methods=[prefix] * len(scenarios),
+                            meta={"frames": self.frames})
+        cat = lambda f: torch.cat([f(r).float() for r in results])  # noqa: E731
+        return {f"{prefix}/success": cat(lambda r: r.success).mean().item(),
+                f"{prefix}/collision": cat(lambda r: r.collision).mean().item(),
+                f"{prefix}/return": cat(lambda r: r.episode_return).mean().item()}
+
     def evaluate(self) -> dict[str, float]:
-        env = SFWEnv(self.eval_env_parts, device=self.cfg.device)
-        with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-            res = run_episodes(env, lambda td: self.actor(td.clone()).get("action"), self.eval_scenarios)
-        out = {"eval/success": res.success.float().mean().item(), "eval/collision": res.collision.float().mean().item(),
-               "eval/return": res.episode_return.mean().item()}
-        return out
+        return self._held_out(lambda td: self.actor(td.clone()).get("action"), "eval")
 
     def baseline(self) -> dict[str, float]:
-        env = SFWEnv(self.eval_env_parts, device=self.cfg.device)
-        w = torch.tensor(self.cfg.planner.weights, dtype=torch.float32)
-        with torch.no_grad():
-            res = run_episodes(env, constant_weights(w), self.eval_scenarios)
-        return {"baseline_sfw/success": res.success.float().mean().item(),
-                "baseline_sfw/return": res.episode_return.mean().item()}
+        return self._held_out(constant_weights(torch.tensor(self.cfg.weights.initial)), "baseline_sfw")
 
     def state(self) -> dict:
         return {"loss": self.loss.state_dict(), "actor": self.actor.state_dict(),
@@ -185,7 +201,9 @@ class Trainer:
         os.replace(tmp, folder / "buffer")
         shutil.rmtree(old, ignore_errors=True)
         state = self.state() | {"buffer_size": len(self.buffer)}
-        return save_checkpoint(folder, state, OmegaConf.to_yaml(OmegaConf.structured(self.cfg)), self.frames)
+        path = save_checkpoint(folder, state, OmegaConf.to_yaml(OmegaConf.structured(self.cfg)), self.frames)
+        tqdm.write(f"checkpoint at {self.frames} frames ({len(self.buffer)} transitions): {path}")
+        return path
 
     def restore(self, run: Path) -> None:
         folder = run / "checkpoints" if (run / "checkpoints").is_dir() else run

@@ -5,7 +5,7 @@ import torch
 
 from sfw_rl.sim.world import parse_world
 
-torch.set_num_threads(2)
+torch.set_num_threads(1)  # small tensors: threads cost more than they give, and stall under load
 
 
 def room_world(size: float = 10.0, scenarios: dict | None = None, **extra) -> dict:

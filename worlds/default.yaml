@@ -9,7 +9,7 @@ walls:
   - points: [[0, 2.4], [5.0, 2.4], [5.0, 8]]        # corridor north side, west block
   - points: [[7.4, 8], [7.4, 2.4], [12, 2.4]]       # corridor north side, east block
 obstacles:
-  - circle: {center: [6.2, 6.0], radius: 0.3}         # a pillar in the crossing corridor
+  - circle: {center: [7.0, 5.5], radius: 0.25}        # a pillar beside the crossing corridor's walkway
 scenarios:
   crossing:
     description: The robot drives east along the corridor; a person crosses it from the north corridor.
@@ -19,7 +19,6 @@ scenarios:
       - start: [6.2, 7.4]
         waypoints: [[6.2, 0.6], [6.2, 7.4]]
         speed: 0.6
-        delay: 4.0
     randomisation: {start_jitter: 0.15, goal_jitter: 0.15, ped_jitter: 0.1, speed_scale: [0.8, 1.2],
                     delay_jitter: 2.0}
   passing:

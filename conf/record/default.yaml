@@ -1,3 +1,4 @@
+# Evaluation recordings off.
 mcap: false
 rrd: false
 max_episodes: 12

@@ -1,4 +1,2 @@
+# @package _global_
 # No suite: evaluate the scenarios selected by the `scenario` group.
-name: custom
-entries: []
-plot_episodes: []

@@ -66,8 +66,8 @@ class EnvConfig:
         if self.agent_period <= 0:
             raise ValueError(f"env.agent_period: must be > 0, got {self.agent_period}")
         plan_period = 1.0 / planner_rate_hz
-        for name, value, unit in (("env.agent_period", self.agent_period, plan_period),
-                                  ("planner.rate_hz period", plan_period, sim_dt)):
+        for name, value, unit in (("planner.rate_hz period", plan_period, sim_dt),
+                                  ("env.agent_period", self.agent_period, plan_period)):
             ratio = value / unit
             if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
                 raise ValueError(f"{name} = {value:g} s is not a whole multiple of {unit:g} s "

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 from torch import Tensor
 
-from .geometry import distance_to_segments
+from .geometry import distance_to_segments, nearest_on_segments
 from .world import World
 
 
@@ -24,6 +25,7 @@ class WorldTensors:
     resolution: float
     origin: tuple[float, float]  # world coordinates of cell (0, 0)'s lower-left corner
     distance: Tensor  # [H, W] distance from each cell centre to the nearest obstacle, metres
+    group_table: Tensor | None = None  # [G, Smax] segment indices of each wall polyline, -1 padded
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -59,6 +61,20 @@ class WorldTensors:
         )
 
 
+def nearest_wall_points(points: Tensor, wt: WorldTensors) -> Tensor:
+    """The nearest point of each wall polyline (or box) to each point: [...,2] -> [...,G,2]."""
+    near = nearest_on_segments(points, wt.segments)  # [...,S,2]
+    if wt.group_table is None:
+        return near
+    d = torch.linalg.vector_norm(points.unsqueeze(-2) - near, dim=-1)  # [...,S]
+    table = wt.group_table
+    d_g = d[..., table.clamp(min=0)]  # [...,G,Smax]
+    d_g = torch.where(table >= 0, d_g, torch.full_like(d_g, float("inf")))
+    best = d_g.argmin(-1)  # [...,G] position within each group's row
+    seg_idx = table.clamp(min=0).expand(*best.shape, table.shape[1]).gather(-1, best.unsqueeze(-1)).squeeze(-1)
+    return near.gather(-2, seg_idx.unsqueeze(-1).expand(*seg_idx.shape, 2))
+
+
 def obstacle_distance(points: Tensor, segments: Tensor, circles: Tensor) -> Tensor:
     """Distance from points [...,2] to the nearest segment or circle boundary (0 inside a circle)."""
     d = distance_to_segments(points, segments)
@@ -81,6 +97,15 @@ def build_world_tensors(world: World, device: torch.device | str = "cpu", resolu
     h = max(1, int(round((y1 - y0) / resolution)))
     wt = WorldTensors(segs, circles, world.bounds, resolution, (x0, y0), torch.zeros(h, w, dtype=dtype,
                                                                                       device=device))
+    groups = world.segment_group if len(world.segment_group) == len(world.segments) else np.arange(len(segs))
+    if len(groups):
+        ids = np.unique(groups)
+        width = max(int((groups == g).sum()) for g in ids)
+        table = np.full((len(ids), width), -1, dtype=np.int64)
+        for row, g in enumerate(ids):
+            members = np.nonzero(groups == g)[0]
+            table[row, : len(members)] = members
+        wt.group_table = torch.as_tensor(table, device=device)
     centres = wt.cell_centres().reshape(-1, 2)
     chunks = [obstacle_distance(c, segs, circles) for c in centres.split(16384)]
     distance = torch.cat(chunks)

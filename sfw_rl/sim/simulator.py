@@ -16,8 +16,8 @@ from torch import Tensor
 
 from . import lidar
 from .config import SimConfig
-from .geometry import crosses_segments, nearest_on_circles, nearest_on_segments
-from .maps import WorldTensors, build_world_tensors, obstacle_distance
+from .geometry import crosses_segments, nearest_on_circles
+from .maps import WorldTensors, build_world_tensors, nearest_wall_points, obstacle_distance
 from .path import GridPlanner, lookahead, pad_paths
 from .scenarios import ScenarioBank
 from .sfm import SFMParams, goal_force, obstacle_force, robot_interaction, social_force_pairs, wrap_angle
@@ -149,10 +149,13 @@ class Simulator:
         goal = self._keep_free(bk.goal[sc] + self._uniform((n, 2), -gj, gj), bk.goal[sc], radius + 0.05)
 
         pj = bk.ped_jitter[sc].view(n, 1, 1)
-        ped_start = self._keep_free(bk.ped_start[sc] + self._uniform((n, p, 2), -pj, pj), bk.ped_start[sc], 0.2)
+        # a jittered person point keeps the clearance walls hold walkers at, or falls back to nominal
+        ped_clear = 0.6
+        ped_start = self._keep_free(bk.ped_start[sc] + self._uniform((n, p, 2), -pj, pj), bk.ped_start[sc],
+                                    ped_clear)
         pj4 = pj.unsqueeze(-1)
         wps = self._keep_free(bk.ped_waypoints[sc] + self._uniform((n, p, w, 2), -pj4, pj4),
-                              bk.ped_waypoints[sc], 0.2)
+                              bk.ped_waypoints[sc], ped_clear)
         scale = self._uniform((n, p), bk.speed_lo[sc].unsqueeze(-1), bk.speed_hi[sc].unsqueeze(-1))
         delay = bk.ped_delay[sc] + self._uniform((n, p), 0.0, bk.delay_jitter[sc].unsqueeze(-1))
 
@@ -216,7 +219,7 @@ class Simulator:
         pair_mask = st.ped_mask.unsqueeze(-1) & src_mask.unsqueeze(-2) & not_self
         force = force + torch.where(pair_mask.unsqueeze(-1), pair, torch.zeros_like(pair)).sum(-2)
 
-        pts = [nearest_on_segments(st.ped_pos, self.wt.segments)]
+        pts = [nearest_wall_points(st.ped_pos, self.wt)]
         if self.wt.circles.shape[0]:
             pts.append(nearest_on_circles(st.ped_pos, self.wt.circles))
         if mode == "obstacle":

@@ -72,6 +72,9 @@ class World:
     circles: np.ndarray  # [K, 3] cx, cy, r
     scenarios: dict[str, Scenario]
     boxes: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 2)))  # [NB, 4, 2] solid box corners
+    # [S] which wall polyline (or box) each segment belongs to: pedestrians feel each wall once, at its
+    # nearest point, so a vertex shared by two segments does not push twice
+    segment_group: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     description: str = ""
     _cache: dict[Any, Any] = field(default_factory=dict, repr=False)
 
@@ -202,10 +205,12 @@ def _segments_intersect(p1, p2, q1, q2) -> bool:
     )
 
 
-def _parse_walls(ctx: _Ctx, walls: Any) -> list[tuple[float, float, float, float]]:
+def _parse_walls(ctx: _Ctx, walls: Any) -> tuple[list[tuple[float, float, float, float]], list[int]]:
+    """Segments of all walls and, for each, the index of the wall (polyline) it belongs to."""
     if not isinstance(walls, list):
         raise ctx.fail("walls", "expected a list of polylines")
     segs: list[tuple[float, float, float, float]] = []
+    groups: list[int] = []
     for wi, wall in enumerate(walls):
         where = f"walls[{wi}]"
         if isinstance(wall, list):
@@ -236,7 +241,8 @@ def _parse_walls(ctx: _Ctx, walls: Any) -> list[tuple[float, float, float, float
                 if _segments_intersect(*wall_segs[i], *wall_segs[j]):
                     raise ctx.fail(f"{where}.points", f"self-intersecting wall (segments {i} and {j} cross)")
         segs.extend((a[0], a[1], b[0], b[1]) for a, b in wall_segs)
-    return segs
+        groups.extend([wi] * len(wall_segs))
+    return segs, groups
 
 
 def _parse_obstacles(ctx: _Ctx, obstacles: Any) -> tuple[list, list, list]:
@@ -341,8 +347,10 @@ def parse_world(data: Any, source: str = "<world>", robot_radius: float = DEFAUL
     x0, y0, x1, y1 = ctx.vec(ctx.require(data, "bounds", ""), 4, "bounds")
     if not (x1 > x0 and y1 > y0):
         raise ctx.fail("bounds", "expected [xmin, ymin, xmax, ymax] with xmax > xmin and ymax > ymin")
-    segs = _parse_walls(ctx, ctx.require(data, "walls", ""))
+    segs, groups = _parse_walls(ctx, ctx.require(data, "walls", ""))
     box_segs, circles, boxes = _parse_obstacles(ctx, data.get("obstacles"))
+    first_box = max(groups, default=-1) + 1
+    groups += [first_box + i // 4 for i in range(len(box_segs))]  # a box's 4 edges form one obstacle
     segs += box_segs
     world = World(
         name=name,
@@ -352,6 +360,7 @@ def parse_world(data: Any, source: str = "<world>", robot_radius: float = DEFAUL
         circles=np.asarray(circles, dtype=np.float64).reshape(-1, 3),
         scenarios={},
         boxes=np.asarray(boxes, dtype=np.float64).reshape(-1, 4, 2),
+        segment_group=np.asarray(groups, dtype=np.int64),
         description=str(data.get("description", "")),
     )
     scen_raw = ctx.require(data, "scenarios", "")

@@ -1,0 +1,106 @@
+"""Command line for worlds: ``python -m sfw_rl.worlds list | show | show-all | sample``.
+
+    list                                   every world in worlds/ and its scenarios, with descriptions
+    show WORLD [SCENARIO] [--out FILE]     PNG of one scenario, or of all the world's scenarios in a grid
+    show-all [--out-dir DIR]               PNGs of the paper's 12 test episodes and of both paper worlds
+    sample [--n N] [--seed S] [--out FILE] PNG of N generated training scenarios (conf/scenario/train.yaml)
+
+Unknown worlds or scenarios fail with one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from omegaconf import OmegaConf
+
+from sfw_rl.sim.world import WORLDS_DIR, WorldError, load_world
+
+from .generator import PAPER_EPISODES, ScenarioGenerator, scenario_config
+from .render import render
+
+DEFAULT_OUT_DIR = Path("outputs/worlds")
+TRAIN_CONFIG = Path(__file__).resolve().parents[2] / "conf" / "scenario" / "train.yaml"
+
+
+def _list() -> int:
+    status = 0
+    for path in sorted(WORLDS_DIR.glob("*.yaml")):
+        try:
+            world = load_world(path)
+        except WorldError as e:
+            print(f"{path.stem}: invalid: {e}")
+            status = 1
+            continue
+        x0, y0, x1, y1 = world.bounds
+        print(f"{world.name}  ({x1 - x0:g} x {y1 - y0:g} m)  {world.description}")
+        for name, sc in world.scenarios.items():
+            print(f"  {name:<16} {len(sc.pedestrians)} people  {sc.description}")
+    return status
+
+
+def _show(world_name: str, scenario: str | None, out: Path | None) -> int:
+    world = load_world(world_name)
+    if scenario is None:
+        chosen = list(world.scenarios.values())
+    elif scenario in world.scenarios:
+        chosen = [world.scenarios[scenario]]
+    else:
+        raise WorldError(f"{world.name}: no scenario {scenario!r} (known: {', '.join(world.scenarios)})")
+    out = out or DEFAULT_OUT_DIR / (f"{world.name}_{scenario}.png" if scenario else f"{world.name}.png")
+    print(render(world, chosen, out))
+    return 0
+
+
+def _show_all(out_dir: Path) -> int:
+    worlds = {name: load_world(name) for name in dict.fromkeys(w for w, _ in PAPER_EPISODES)}
+    for world_name, scenario in PAPER_EPISODES:
+        world = worlds[world_name]
+        print(render(world, [world.scenario(scenario)], out_dir / f"{scenario}.png"))
+    for world in worlds.values():
+        episodes = [world.scenario(s) for w, s in PAPER_EPISODES if w == world.name]
+        print(render(world, episodes, out_dir / f"{world.name}.png"))
+    return 0
+
+
+def _sample(n: int, seed: int, out: Path) -> int:
+    cfg = scenario_config(OmegaConf.load(TRAIN_CONFIG))
+    world = load_world(cfg.world)
+    scenarios = ScenarioGenerator(world, cfg.generator).sample(n, seed)
+    print(render(world, scenarios, out, title=f"{n} generated training scenarios, seed {seed}"))
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m sfw_rl.worlds", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("list", help="list worlds and their scenarios")
+    show = sub.add_parser("show", help="render a world's scenario (or all of them) to a PNG")
+    show.add_argument("world", help="world name (worlds/<name>.yaml) or path to a world file")
+    show.add_argument("scenario", nargs="?", help="scenario name; all scenarios when left out")
+    show.add_argument("--out", type=Path,
+                      help=f"PNG to write (default: {DEFAULT_OUT_DIR}/<world>[_<scenario>].png)")
+    show_all = sub.add_parser("show-all", help="render the paper's 12 test episodes and its two worlds")
+    show_all.add_argument("--out-dir", type=Path, default=DEFAULT_OUT_DIR, help="folder for the PNGs")
+    sample = sub.add_parser("sample", help="render generated training scenarios (conf/scenario/train.yaml)")
+    sample.add_argument("--n", type=int, default=9, help="how many scenarios")
+    sample.add_argument("--seed", type=int, default=0)
+    sample.add_argument("--out", type=Path, default=DEFAULT_OUT_DIR / "generated.png", help="PNG to write")
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "list":
+            return _list()
+        if args.command == "show":
+            return _show(args.world, args.scenario, args.out)
+        if args.command == "sample":
+            return _sample(args.n, args.seed, args.out)
+        return _show_all(args.out_dir)
+    except (WorldError, KeyError) as e:
+        print(f"error: {e.args[0] if e.args else e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

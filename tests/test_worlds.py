@@ -1,0 +1,276 @@
+"""The paper's worlds and test episodes, the training scenario generator, the config group and rendering."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+from sfw_rl.sim.config import PeopleConfig, SimConfig
+from sfw_rl.sim.geometry import crosses_segments
+from sfw_rl.sim.maps import build_world_tensors
+from sfw_rl.sim.path import GridPlanner
+from sfw_rl.sim.simulator import Simulator
+from sfw_rl.sim.world import Randomisation, load_world
+from sfw_rl.worlds import (
+    PAPER_EPISODES,
+    GeneratorConfig,
+    ScenarioConfig,
+    ScenarioGenerator,
+    holdout_conflict,
+    resolve_scenarios,
+    scenario_config,
+    validate_scenario,
+)
+from sfw_rl.worlds.__main__ import main
+from sfw_rl.worlds.generator import Polyline
+
+ROBOT_RADIUS = 0.4
+CONF = Path(__file__).resolve().parents[1] / "conf" / "scenario"
+# sfw-reference.md section 3: (start x, y, yaw), (goal x, y)
+PAPER_TABLE = {
+    "ep01": ((8.80, 8.32, -3.000), (2.49, 8.11)),
+    "ep02": ((1.50, 8.51, -1.571), (0.76, 2.00)),
+    "ep03": ((8.77, 3.479, -3.139), (8.70, 0.369)),
+    "ep04": ((3.90, 3.50, -1.576), (1.15, -8.20)),
+    "ep05": ((8.65, 1.00, -2.610), (6.20, -8.02)),
+    "ep06": ((1.29, -8.00, 0.100), (7.30, -7.15)),
+    "ep07": ((-0.30, -4.50, 1.570), (0.60, 2.00)),
+    "ep08": ((-5.00, 4.25, 0.000), (0.60, 4.20)),
+    "ep09": ((0.60, 4.25, -1.570), (0.60, -4.50)),
+    "ep10": ((2.50, 4.00, 0.000), (2.50, -1.00)),
+}
+WORLDS = ("paper_train", "paper_test")
+
+
+@pytest.fixture(scope="module")
+def worlds():
+    return {name: load_world(name) for name in WORLDS}
+
+
+@pytest.fixture(scope="module")
+def generator(worlds):
+    return ScenarioGenerator(worlds["paper_train"])
+
+
+@pytest.fixture(scope="module")
+def generated(generator):
+    t = time.process_time()  # CPU time: what the generator costs, whatever else the machine is doing
+    scenarios = generator.sample(1000, seed=0)
+    return scenarios, time.process_time() - t
+
+
+def _rollout(world, scenarios, seconds: float):
+    """People's positions [B,T+1,P,2] with the robot held still, pedestrians ignoring it (so only their
+    own routes, walls and each other move them) and robot-person contact not ending the episode."""
+    cfg = SimConfig(people=PeopleConfig(robot_mode="ignore"), person_margin=float("-inf"))
+    sim = Simulator(world, cfg, batch_size=len(scenarios), scenarios=scenarios)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # tensors this small run fastest on one thread; a busy machine cannot stall it
+    try:
+        st = sim.reset(scenario=torch.arange(len(scenarios)))
+        pos, crossed = [st.ped_pos.clone()], torch.zeros_like(st.ped_mask)
+        for _ in range(int(round(seconds / cfg.dt))):
+            before = st.ped_pos.clone()
+            st = sim.step(torch.zeros(len(scenarios), 2))
+            crossed |= crosses_segments(before, st.ped_pos, sim.wt.segments)
+            pos.append(st.ped_pos.clone())
+    finally:
+        torch.set_num_threads(threads)
+    return sim, torch.stack(pos, 1), crossed
+
+
+def _check_routes_followed(sim, scenarios, pos, crossed) -> None:
+    """Nobody walks through a wall or leaves the map, standing people stand, and every walker reaches its
+    first waypoint (or gets 1 m closer to it) and is not stuck at the end: it still moves (0.3 m in the
+    last 3 s) unless it has arrived at its last waypoint."""
+    st = sim.state
+    assert not crossed.any(), "a pedestrian moved through a wall"
+    assert sim.wt.inside_bounds(pos[st.ped_mask.unsqueeze(1).expand(-1, pos.shape[1], -1)]).all()
+    tail = int(round(3.0 / sim.cfg.dt))
+    for b, sc in enumerate(scenarios):
+        for j, ped in enumerate(sc.pedestrians):
+            track = pos[b, :, j]
+            if ped.behaviour == "static":
+                assert torch.allclose(track, track[0]), f"{sc.name} p{j} should stand still"
+                continue
+            first = st.ped_waypoints[b, j, 0]  # as jittered at reset
+            d = torch.linalg.vector_norm(track - first, dim=-1)
+            assert d.min() < 0.5 or d[-1] < d[0] - 1.0, f"{sc.name} p{j} does not get to its first waypoint"
+            last = st.ped_waypoints[b, j, int(st.ped_n_waypoints[b, j]) - 1]
+            arrived = not ped.cyclic and torch.linalg.vector_norm(track[-1] - last) < 0.6
+            moved = torch.linalg.vector_norm(track[-tail:] - track[-tail - 1 : -1], dim=-1).sum()
+            assert arrived or moved > 0.3, f"{sc.name} p{j} is stuck at {track[-1].tolist()}"
+
+
+# ------------------------------------------------------------------------------ the paper's episodes
+
+
+def test_twelve_episodes_with_the_papers_poses(worlds):
+    assert len(PAPER_EPISODES) == 12
+    for world_name, name in PAPER_EPISODES:
+        sc = worlds[world_name].scenario(name)
+        assert sc.description and 60 <= sc.time_limit <= 90
+        assert sc.pedestrians, f"{name} has nobody to interact with"
+        if name in PAPER_TABLE:
+            start, goal = PAPER_TABLE[name]
+            np.testing.assert_allclose(sc.start, start, atol=1e-3, err_msg=name)
+            np.testing.assert_allclose(sc.goal, goal, atol=1e-3, err_msg=name)
+    assert any(p.behaviour == "static" for p in worlds["paper_train"].scenario("ep03").pedestrians)
+    assert len(worlds["paper_test"].scenario("ep11").pedestrians) >= 6
+
+
+@pytest.mark.parametrize("world_name", WORLDS)
+def test_every_scenario_is_valid_with_a_clear_global_path(worlds, world_name):
+    world = worlds[world_name]
+    wt = build_world_tensors(world)
+    planner = GridPlanner(wt, ROBOT_RADIUS)  # the simulator's own planner settings
+    for name, sc in world.scenarios.items():
+        assert validate_scenario(world, sc, planner) == [], name
+        for xy in (sc.start[:2], sc.goal):
+            assert world.clearance(np.asarray(xy)) >= 0.5, f"{name}: {xy} closer than 0.5 m to a wall"
+        path = planner.plan(np.asarray(sc.start[:2]), np.asarray(sc.goal))
+        assert world.clearance(path).min() >= ROBOT_RADIUS, name
+        assert wt.distance_at(torch.as_tensor(path, dtype=torch.float32)).min() >= ROBOT_RADIUS, name
+
+
+def test_hand_made_training_scenarios_respect_the_holdout(worlds):
+    world = worlds["paper_train"]
+    held = [world.scenario(f"ep{i:02d}") for i in range(1, 7)]
+    training = [sc for name, sc in world.scenarios.items() if not name.startswith("ep")]
+    assert training
+    for sc in training:
+        assert holdout_conflict(sc.start, sc.goal, held, 1.0 + np.sqrt(2) * 0.2) is None, sc.name
+
+
+@pytest.mark.parametrize("world_name", WORLDS)
+def test_people_follow_their_routes_without_crossing_walls(worlds, world_name):
+    """All scenarios of a world in one batch, randomised as at training time, 30 s with the robot still."""
+    world = worlds[world_name]
+    scenarios = list(world.scenarios.values())
+    sim, pos, crossed = _rollout(world, scenarios, 30.0)
+    _check_routes_followed(sim, scenarios, pos, crossed)
+
+
+@pytest.mark.parametrize("world_name", WORLDS)
+def test_people_meet_the_robot_where_the_episode_says(worlds, world_name):
+    """Without randomisation, someone comes within 1 m of a robot driving its global path at 0.45 m/s
+    (1 s to get going): the people's timing creates the interaction the episode is about."""
+    world = worlds[world_name]
+    scenarios = [replace(sc, randomisation=Randomisation()) for sc in world.scenarios.values()]
+    sim, pos, _ = _rollout(world, scenarios, 40.0)
+    times = torch.arange(pos.shape[1]) * sim.cfg.dt
+    for b, (sc, path) in enumerate(zip(scenarios, sim.global_paths(), strict=True)):
+        line = Polyline(path)
+        robot = torch.as_tensor(line.at(np.clip((times.numpy() - 1.0) * 0.45, 0.0, line.length)))
+        gap = torch.linalg.vector_norm(pos[b, :, : len(sc.pedestrians)] - robot[:, None], dim=-1)
+        assert gap.min() < 1.0, f"{sc.name}: nobody meets the robot (closest {gap.min():.2f} m)"
+
+
+# ------------------------------------------------------------------------------ generator
+
+
+def test_generator_makes_1000_valid_reachable_scenarios_fast(worlds, generator, generated):
+    scenarios, seconds = generated
+    world = worlds["paper_train"]
+    assert seconds < 60.0, f"1000 scenarios took {seconds:.1f} s"
+    assert len({s.name for s in scenarios}) == 1000
+    fine = GridPlanner(build_world_tensors(world), ROBOT_RADIUS)  # the simulator's 0.1 m planner
+    for k, sc in enumerate(scenarios):
+        assert validate_scenario(world, sc, generator.planner) == [], sc.name
+        if k < 100:
+            assert validate_scenario(world, sc, fine) == [], sc.name
+        assert 0 <= len(sc.pedestrians) <= 8
+        length = Polyline(generator.planner.plan(np.asarray(sc.start[:2]), np.asarray(sc.goal))).length
+        assert 4.0 <= length <= 12.0
+        assert 0 < sc.time_limit <= 90.0
+
+
+def test_generator_never_produces_a_held_out_episode(worlds, generated):
+    world = worlds["paper_train"]
+    held = [world.scenario(f"ep{i:02d}") for i in range(1, 7)]
+    for sc in generated[0]:
+        assert holdout_conflict(sc.start, sc.goal, held, 1.0) is None, sc.name
+
+
+def test_generator_covers_every_pattern(generated):
+    scenarios = generated[0]
+    text = " ".join(s.description for s in scenarios)
+    for pattern in ("passing", "overtaking", "crossing", "standing"):
+        assert pattern in text
+    counts = {len(s.pedestrians) for s in scenarios}
+    assert {0, 8} <= counts
+    assert any(p.group is not None for s in scenarios for p in s.pedestrians)
+
+
+def test_generator_is_deterministic(generator):
+    a, b = generator.sample(4, seed=7), generator.sample(6, seed=7)
+    assert a == b[:4]
+    assert a != generator.sample(4, seed=8)
+
+
+def test_generated_people_follow_their_routes(worlds, generated):
+    """Generated scenarios form a simulator bank, and their people walk their routes without stalling."""
+    scenarios = generated[0][:64]
+    sim, pos, crossed = _rollout(worlds["paper_train"], scenarios, 30.0)
+    _check_routes_followed(sim, scenarios, pos, crossed)
+
+
+def test_generator_refuses_bad_ranges(worlds):
+    with pytest.raises(ValueError, match="min_people"):
+        ScenarioGenerator(worlds["paper_train"], GeneratorConfig(min_people=5, max_people=2))
+    with pytest.raises(ValueError, match="slow_speed"):
+        ScenarioGenerator(worlds["paper_train"], GeneratorConfig(slow_speed=[0.3, 0.6]))
+    with pytest.raises(ValueError, match="holdout"):
+        ScenarioGenerator(worlds["paper_test"])  # paper_test has no ep01-ep06
+
+
+# ------------------------------------------------------------------------------ config group
+
+
+def test_config_group_files():
+    files = {p.stem: yaml.safe_load(p.read_text()) for p in CONF.glob("*.yaml")}
+    assert set(files) >= {"train", "paper", "default"}
+    typed = {name: scenario_config(data) for name, data in files.items()}  # unknown keys would fail here
+    assert typed["train"] == ScenarioConfig(), "train.yaml should spell out the schema's defaults"
+    assert [(e.world, e.scenario) for e in typed["paper"].episodes] == list(PAPER_EPISODES)
+    groups = resolve_scenarios(typed["paper"])
+    assert [(w.name, len(s)) for w, s in groups] == [("paper_train", 6), ("paper_test", 6)]
+    (world, default), = resolve_scenarios(typed["default"])
+    assert world.name == "default" and len(default) == len(world.scenarios)
+    for name, cfg in typed.items():  # every named set (one file per episode too) points at real scenarios
+        if cfg.source == "named":
+            assert resolve_scenarios(cfg), name
+
+
+def test_training_set_adds_hand_made_scenarios_but_no_test_episode():
+    (world, scenarios), = resolve_scenarios({"num_scenarios": 3})
+    names = [s.name for s in scenarios]
+    assert len(names) == 3 + sum(not n.startswith("ep") for n in world.scenarios)
+    assert not any(n.startswith("ep") for n in names)
+
+
+# ------------------------------------------------------------------------------ command line
+
+
+def test_show_writes_a_png(tmp_path):
+    out = tmp_path / "ep10.png"
+    assert main(["show", "paper_test", "ep10", "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main(["show", "default", "--out", str(tmp_path / "all.png")]) == 0
+    assert (tmp_path / "all.png").stat().st_size > 0
+
+
+def test_list_and_errors(capsys):
+    assert main(["list"]) == 0
+    listing = capsys.readouterr().out
+    assert "paper_train" in listing and "ep12" in listing and "Ep 10" in listing
+    assert main(["show", "no_such_world"]) == 2
+    assert main(["show", "paper_train", "ep12"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all(line.startswith("error: ") for line in err)
