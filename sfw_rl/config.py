@@ -42,6 +42,9 @@ class TrainConfig:
     name: str = "train"
     seed: int = 0
     device: str = "cpu"
+    # torch intra-op threads of this process: the env's tensors are small, so extra threads cost more in
+    # synchronisation than they give (and stall badly when the cores are shared); 0 = torch's default
+    threads: int = 1
     checkpoint_every_frames: int = 20_000
     resume: str | None = None  # a previous run folder to continue from
     scenario: ScenarioConfig = field(default_factory=ScenarioConfig)

@@ -43,6 +43,7 @@ class EvaluateConfig:
     name: str = "evaluate"
     seed: int = 0
     device: str = "cpu"
+    threads: int = 1  # torch intra-op threads (see TrainConfig.threads); 0 = torch's default
     methods: list[str] = field(default_factory=lambda: ["planner"])
     checkpoint: str | None = None  # a training run folder or checkpoint file, for sfw_sac
     runs: int = 1
@@ -156,6 +157,8 @@ def episode_metrics(env: SFWEnv, batch: EpisodeBatch) -> dict[str, torch.Tensor]
 
 
 def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
+    if cfg.threads > 0:
+        torch.set_num_threads(cfg.threads)
     policy = load_policy(cfg.checkpoint, cfg.device) if "sfw_sac" in cfg.methods else None
     start = time.perf_counter()
     groups = resolve_scenarios(cfg.scenario, cfg.sim.robot.radius)

@@ -39,8 +39,10 @@ from sfw_rl.worlds.generator import ScenarioConfig, resolve_scenarios
 register()
 
 
-def make_env(parts: EnvParts, device: str = "cpu") -> SFWEnv:
+def make_env(parts: EnvParts, device: str = "cpu", threads: int = 0) -> SFWEnv:
     """Module-level env factory: picklable, so collector and ParallelEnv workers can call it."""
+    if threads > 0:
+        torch.set_num_threads(threads)
     return SFWEnv(parts, device=device)
 
 
@@ -76,11 +78,13 @@ def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int)
     if kind == "parallel_env":
         n = cfg.collector.workers
         sub = replace(parts, env=replace(parts.env, batch_size=max(1, parts.env.batch_size // n)))
-        fns = [functools.partial(make_env, replace(sub, seed=parts.seed + 101 * i), cfg.device) for i in range(n)]
+        fns = [functools.partial(make_env, replace(sub, seed=parts.seed + 101 * i), cfg.device, cfg.threads)
+               for i in range(n)]
         return Collector(ParallelEnv(n, fns), policy, **common)
     n = cfg.collector.workers
     sub = replace(parts, env=replace(parts.env, batch_size=max(1, parts.env.batch_size // n)))
-    fns = [functools.partial(make_env, replace(sub, seed=parts.seed + 101 * i), cfg.device) for i in range(n)]
+    fns = [functools.partial(make_env, replace(sub, seed=parts.seed + 101 * i), cfg.device, cfg.threads)
+           for i in range(n)]
     cls = MultiSyncCollector if kind == "multi_sync" else MultiAsyncCollector
     return cls(fns, policy, **common)
 
@@ -106,6 +110,8 @@ class Trainer:
     def __init__(self, cfg: TrainConfig, run_dir: Path):
         self.cfg = cfg
         self.run_dir = run_dir
+        if cfg.threads > 0:
+            torch.set_num_threads(cfg.threads)
         torch.manual_seed(cfg.seed)
         self.parts = train_parts(cfg)
         probe: EnvBase = make_env(self.parts, cfg.device)
@@ -316,11 +322,19 @@ def main(dcfg: DictConfig) -> None:
     try:
         cfg: TrainConfig = OmegaConf.to_object(dcfg)  # type: ignore[assignment]
         validate_train(cfg)
+        if cfg.resume:  # a corrupt or missing checkpoint is refused before anything is built or written
+            resume = Path(cfg.resume)
+            load_checkpoint(resume / "checkpoints" if (resume / "checkpoints").is_dir() else resume)
     except (ValueError, CheckpointError) as e:
         discard_run_dir(run_dir)
         print(f"config error: {e}", file=sys.stderr)
         sys.exit(2)
-    summary = Trainer(cfg, run_dir).run()
+    try:
+        summary = Trainer(cfg, run_dir).run()
+    except CheckpointError as e:
+        discard_run_dir(run_dir)
+        print(f"checkpoint error: {e}", file=sys.stderr)
+        sys.exit(2)
     print(f"run folder: {run_dir}")
     for k in ("checkpoint", "logs"):
         if k in summary:

@@ -38,7 +38,7 @@ def test_observation_layout_and_normalisation():
     assert (raw[:, -36:] <= 3.0 + 1e-6).all() and (raw[:, -36:] >= 0).all()
     assert norm.abs().max() <= 1.0 + 1e-5
     people = raw[:, 7:23].reshape(2, 4, 4)
-    assert ((people[..., 1] <= 5.0 + 1e-6)).all()  # padded or seen within 5 m
+    assert (people[..., 1] <= 5.0 + 1e-6).all()  # padded or seen within 5 m
 
 
 def test_partial_reset_only_touches_masked_rows():

@@ -86,7 +86,8 @@ def social_force_pairs(
     D_norm = _norm(D)
     t = D / D_norm.unsqueeze(-1)
     B = p.gamma * D_norm
-    theta = wrap_angle(torch.atan2(e[..., 1], e[..., 0]) - torch.atan2(t[..., 1], t[..., 0]))
+    # angle(e) - angle(t), wrapped, with one atan2: atan2(cross(t, e), dot(t, e))
+    theta = torch.atan2(t[..., 0] * e[..., 1] - t[..., 1] * e[..., 0], (t * e).sum(-1))
     theta = wrap_angle(theta + eps * B)
     base = -d / B
     f_v = -torch.exp(base - (p.n_prime * B * theta) ** 2)
@@ -109,21 +110,24 @@ def obstacle_force(
     ``nearest`` (only the closest point).
     """
     mode = p.obstacle_mode if mode is None else mode
-    diff = pos.unsqueeze(-2) - points  # [...,K,2]
-    dist = _norm(diff)
+    # per-axis differences [...,K] and one reduction over the last axis: no [...,K,2] temporaries
+    dx = pos[..., 0:1] - points[..., 0]
+    dy = pos[..., 1:2] - points[..., 1]
+    dist = torch.sqrt(dx * dx + dy * dy + _TINY * _TINY)
     r = radius.unsqueeze(-1) if isinstance(radius, Tensor) else radius
-    d = dist - r
-    mag = p.obstacle_weight * torch.exp(-d / p.obstacle_sigma)
-    if mask is None:
-        mask = torch.ones(dist.shape, dtype=torch.bool, device=pos.device)
+    mag = p.obstacle_weight * torch.exp(-(dist - r) / p.obstacle_sigma)
     if mode == "nearest":
-        nearest = torch.where(mask, dist, torch.full_like(dist, float("inf"))).argmin(-1, keepdim=True)
-        mask = mask & (torch.arange(dist.shape[-1], device=pos.device) == nearest)
-    mag = torch.where(mask, mag, torch.zeros_like(mag))
-    f = (mag / dist).unsqueeze(-1) * diff
-    total = f.sum(-2)
+        far = torch.full_like(dist, float("inf"))
+        nearest = (dist if mask is None else torch.where(mask, dist, far)).argmin(-1, keepdim=True)
+        pick = torch.arange(dist.shape[-1], device=pos.device) == nearest
+        mask = pick if mask is None else mask & pick
+    if mask is not None:
+        mag = torch.where(mask, mag, torch.zeros_like(mag))
+    coef = mag / dist
+    total = torch.stack(((coef * dx).sum(-1), (coef * dy).sum(-1)), -1)
     if mode == "mean":
-        total = total / mask.sum(-1, keepdim=True).clamp(min=1).to(total.dtype)
+        count = dist.shape[-1] if mask is None else mask.sum(-1, keepdim=True).clamp(min=1)
+        total = total / (count if isinstance(count, int) else count.to(total.dtype))
     return total
 
 

@@ -1,0 +1,179 @@
+"""Decisions per second of the batched SFW planner, and of the scalar reference, on random valid states.
+
+``python -m sfw_rl.planner.benchmark`` prints a table. States are random robot poses in free space of
+the default world with real LiDAR scans (walls and people), up to ``people`` perceived pedestrians
+around the robot, and a waypoint 2 m away. Not a test: numbers depend on the machine (docs/planner.md
+records the measured ones).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from dataclasses import replace
+
+import torch
+
+from sfw_rl.sim import lidar
+from sfw_rl.sim.maps import WorldTensors, build_world_tensors
+from sfw_rl.sim.world import load_world
+
+from .config import PlannerConfig
+from .perception import PlannerInput, filter_people_points, select_laser_points
+from .reference import ScalarPlanner, scalar_states
+from .sfw import SFWPlanner
+
+
+def _free_points(wt: WorldTensors, n: int, clearance: float, g: torch.Generator,
+                 dtype: torch.dtype) -> torch.Tensor:
+    """``n`` uniform points of the map with at least ``clearance`` to every obstacle (rejection sampling)."""
+    x0, y0, x1, y1 = wt.bounds
+    out = []
+    while sum(len(o) for o in out) < n:
+        u = torch.rand(4 * n + 64, 2, generator=g, dtype=torch.float64)
+        xy = torch.stack((x0 + (x1 - x0) * u[:, 0], y0 + (y1 - y0) * u[:, 1]), -1).to(wt.distance.device)
+        ok = wt.distance_at(xy.to(wt.distance.dtype)) > clearance
+        out.append(xy[ok].cpu())
+    return torch.cat(out)[:n].to(dtype)
+
+
+def random_inputs(wt: WorldTensors, batch: int, people: int, cfg: PlannerConfig, seed: int = 0,
+                  beams: int = 360, dtype: torch.dtype = torch.float32, min_people: int = 0,
+                  near_goal_fraction: float = 0.2) -> PlannerInput:
+    """``batch`` random planner inputs: robot in free space with random (v, w), ``min_people``..``people``
+    perceived people 0.8-5 m around it (not touching it), a waypoint 2 m away in a random direction
+    within 90 degrees of the heading, a goal far away (or, for ``near_goal_fraction`` of the rows, within
+    the approach distance), and a LiDAR scan of walls and people processed as :func:`perceive` does."""
+    g = torch.Generator().manual_seed(seed)
+    dev = wt.distance.device
+    rand = lambda *s: torch.rand(*s, generator=g, dtype=torch.float64).to(dtype)  # noqa: E731
+    xy = _free_points(wt, batch, cfg.robot_radius + 0.1, g, dtype)
+    yaw = (rand(batch) * 2 - 1) * math.pi
+    vel = torch.stack((rand(batch) * cfg.v_max, (rand(batch) * 2 - 1) * cfg.w_max), -1)
+    ang = yaw + (rand(batch) - 0.5) * math.pi
+    direction = torch.stack((torch.cos(ang), torch.sin(ang)), -1)
+    waypoint = xy + cfg.wp_tolerance * direction
+    near = rand(batch) < near_goal_fraction
+    goal_dist = torch.where(near, rand(batch) * cfg.approach_distance, 8.0 + rand(batch))
+    goal = xy + goal_dist.unsqueeze(-1) * direction
+    waypoint = torch.where(near.unsqueeze(-1) & (goal_dist.unsqueeze(-1) < cfg.wp_tolerance), goal, waypoint)
+
+    count = torch.randint(min_people, people + 1, (batch,), generator=g)
+    mask = torch.arange(people).unsqueeze(0) < count.unsqueeze(1)
+    r = 0.8 + 4.2 * rand(batch, people)
+    a = rand(batch, people) * 2 * math.pi
+    ppos = xy.unsqueeze(1) + r.unsqueeze(-1) * torch.stack((torch.cos(a), torch.sin(a)), -1)
+    free = (wt.distance_at(ppos.to(dev, wt.distance.dtype)) > cfg.people_radius * 0.6).cpu()
+    mask = mask & free & wt.inside_bounds(ppos)
+    speed = 0.6 * rand(batch, people)
+    head = rand(batch, people) * 2 * math.pi
+    pvel = speed.unsqueeze(-1) * torch.stack((torch.cos(head), torch.sin(head)), -1)
+    radius = torch.full((batch, people), cfg.people_radius, dtype=dtype)
+
+    pose = torch.cat((xy, yaw.unsqueeze(-1)), -1)
+    pose, vel, waypoint, goal, ppos, pvel, mask, radius = (
+        t.to(dev) for t in (pose, vel, waypoint, goal, ppos, pvel, mask, radius))
+    angles = lidar.beam_angles(beams, dev, wt.distance.dtype)
+    ranges = lidar.scan(pose.to(wt.distance.dtype), wt.segments, wt.circles, ppos.to(wt.distance.dtype),
+                        radius.to(wt.distance.dtype), mask, angles, cfg.laser_range)
+    pts, hit = lidar.points(pose.to(ranges.dtype), ranges, angles, cfg.laser_range)
+    pts, hit = select_laser_points(pts.to(dtype), hit, cfg.laser_stride)
+    if cfg.filter_people_points:
+        hit = filter_people_points(pts, hit, ppos, mask, radius)
+    return PlannerInput(pose=pose, vel=vel, waypoint=waypoint, goal=goal, people_pos=ppos, people_vel=pvel,
+                        people_mask=mask, people_radius=radius, laser_points=pts, laser_mask=hit)
+
+
+def random_weights(batch: int, seed: int = 0, dtype: torch.dtype = torch.float32) -> torch.Tensor:
+    """Weights drawn uniformly from the paper's SFW-SAC ranges [w_d, w_h, w_v, w_o, w_s]."""
+    g = torch.Generator().manual_seed(seed)
+    low = torch.tensor([0.1, 0.1, 0.1, 0.5, 0.5], dtype=torch.float64)
+    high = torch.tensor([1.5, 1.0, 1.0, 3.0, 3.0], dtype=torch.float64)
+    return (low + (high - low) * torch.rand(batch, 5, generator=g, dtype=torch.float64)).to(dtype)
+
+
+def _time(fn, repeats: int, min_seconds: float = 1.0) -> float:
+    """Best wall time of ``fn()`` over at least ``repeats`` calls and ``min_seconds`` (after one warm-up
+    call): on a shared machine the minimum is the stable number."""
+    fn()
+    best, spent, n = math.inf, 0.0, 0
+    while n < repeats or spent < min_seconds:
+        t = time.perf_counter()
+        fn()
+        dt = time.perf_counter() - t
+        best, spent, n = min(best, dt), spent + dt, n + 1
+    return best
+
+
+def run(batch_sizes=(1, 64, 256, 1024), people: int = 8, repeats: int = 3, cfg: PlannerConfig | None = None,
+        reference_decisions: int = 4, threads: int | None = 2, world: str = "default",
+        device: str | None = None) -> dict:
+    """Decisions/s of the batched planner at each batch size and of the scalar reference.
+
+    ``device`` overrides ``cfg.device`` (the reference always runs on the host).
+
+    Returns ``{"batched": {B: decisions/s}, "reference": decisions/s, "ratio": {B: batched/reference},
+    "config": {...}}``.
+    """
+    if threads:
+        torch.set_num_threads(threads)
+    cfg = cfg or PlannerConfig()
+    if device is not None:
+        cfg = replace(cfg, device=device)
+    wt = build_world_tensors(load_world(world), cfg.device)
+    planner = SFWPlanner(cfg, wt)
+    out: dict = {"batched": {}, "ratio": {},
+                 "config": {"prediction": cfg.prediction, "laser_stride": cfg.laser_stride, "people": people,
+                            "candidates": planner.num_candidates, "steps": planner.steps,
+                            "threads": torch.get_num_threads(), "compile": cfg.compile, "device": cfg.device}}
+    for b in batch_sizes:
+        inp = random_inputs(wt, b, people, cfg, seed=b, min_people=people, near_goal_fraction=0.0)
+        weights = planner.default_weights(b)
+        sec = _time(lambda inp=inp, weights=weights: planner.plan(inp, weights), repeats)
+        out["batched"][b] = b / sec
+    ref = ScalarPlanner(cfg, wt)
+    inp = random_inputs(wt, reference_decisions, people, cfg, seed=1, min_people=people,
+                        near_goal_fraction=0.0)
+    states = scalar_states(inp)
+    w = list(cfg.weights)
+    t = time.perf_counter()
+    for s in states:
+        ref.plan(s, w)
+    out["reference"] = reference_decisions / (time.perf_counter() - t)
+    for b, r in out["batched"].items():
+        out["ratio"][b] = r / out["reference"]
+    return out
+
+
+def _table(res: dict) -> str:
+    c = res["config"]
+    lines = [f"SFW planner: prediction={c['prediction']} laser_stride={c['laser_stride']} "
+             f"compile={c['compile']} people={c['people']} candidates={c['candidates']} "
+             f"steps={c['steps']} threads={c['threads']}",
+             f"{'B':>6} {'decisions/s':>12} {'x reference':>12}"]
+    for b, r in res["batched"].items():
+        lines.append(f"{b:>6} {r:>12.0f} {res['ratio'][b]:>12.0f}")
+    lines.append(f"{'ref':>6} {res['reference']:>12.2f}")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--batch", type=int, nargs="+", default=[1, 64, 256, 1024])
+    ap.add_argument("--people", type=int, default=8)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--prediction", nargs="+", default=["exact", "cheap"])
+    ap.add_argument("--stride", type=int, nargs="+", default=[1, 5])
+    ap.add_argument("--compile", action="store_true")
+    ap.add_argument("--threads", type=int, default=2)
+    a = ap.parse_args(argv)
+    for pred in a.prediction:
+        for stride in a.stride:
+            cfg = replace(PlannerConfig(), prediction=pred, laser_stride=stride, compile=a.compile)
+            print(_table(run(tuple(a.batch), a.people, a.repeats, cfg, threads=a.threads)), flush=True)
+            print()
+
+
+if __name__ == "__main__":
+    main()

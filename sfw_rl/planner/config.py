@@ -1,0 +1,144 @@
+"""Structured configuration of the SFW planner (Hydra schema of the ``planner`` group).
+
+Defaults are the paper's controller parameters and, where the paper is silent, the official planner
+configuration (``shared/reference/sfw-reference.md`` section 2). ``conf/planner/sfw.yaml`` and
+``conf/planner/dwa.yaml`` list the same keys; the DWA baseline is this planner with the social weight 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+PREDICTIONS = ("exact", "cheap")
+OBSTACLE_MODES = ("sum", "mean", "nearest")
+DTYPES = ("float32", "float64")
+# Project-wide order of the five cost weights (and of the agent's action).
+WEIGHT_NAMES = ("distance", "heading", "velocity", "costmap", "social")
+DEFAULT_WEIGHTS = (1.0, 0.6, 0.8, 2.0, 2.0)  # paper Table "Controller parameters", SFW column
+
+
+@dataclass
+class PlannerConfig:
+    """SFW / DWA planner settings. Units: metres, seconds, radians."""
+
+    name: str = "sfw"  # sfw | dwa (a label for logs; the behaviour comes from the weights)
+    device: str = "cpu"
+    dtype: str = "float32"  # float64 for reference comparisons
+    rate_hz: float = 10.0  # control cycles per second (the command is held in between)
+
+    # kinematics (paper table; min_rot_vel from the official config)
+    v_max: float = 0.6
+    v_min: float = 0.08  # slowest speed of the approach trajectory near the goal
+    w_max: float = 1.5
+    min_rot_vel: float = 0.52  # slowest turn rate of the approach trajectory
+    max_trans_acc: float = 0.15  # acceleration limits of the rollout (official config)
+    max_rot_acc: float = 0.52
+
+    # candidate grid: n_v linear speeds in [0, v_max] x n_w turn rates in [-w_max, w_max], (0,0) dropped
+    n_v: int = 5
+    n_w: int = 9
+
+    # rollout
+    sim_time: float = 2.5
+    sim_granularity: float = 0.25  # rollout step; the step count is round(sim_time / sim_granularity)
+    prediction: str = "exact"  # exact: people predicted per candidate; cheap: once per row, shared
+
+    # path following and goal handling
+    wp_tolerance: float = 2.0
+    xy_goal_tolerance: float = 0.2
+    approach_distance: float = 1.5  # within it the approach trajectory is tried first
+
+    # robot and people
+    robot_radius: float = 0.4
+    people_radius: float = 0.35
+    naive_goal_time: float = 1.0  # a person's goal is guessed as p + naive_goal_time * v
+    people_velocity: float = 0.5  # desired speed of predicted people
+    perception_range: float = 5.0  # people farther than this from the robot are not seen
+
+    # laser points as the robot's SFM obstacles
+    laser_range: float = 3.0  # hits farther than this are dropped
+    laser_stride: int = 5  # every k-th beam (1 = all 360): 5x less work, 99% same decisions (docs/planner.md)
+    filter_people_points: bool = True  # drop hits within people_radius of a perceived person
+
+    # Nav2-style costmap over the world's distance field
+    inflation_radius: float = 0.55
+    cost_scaling: float = 3.0
+    inscribed_radius: float | None = None  # None = robot_radius
+
+    # SFM used for the social work and the prediction (the reference read these and never applied them)
+    obstacle_mode: str = "mean"  # over laser points: sum | mean | nearest
+    sfm_goal_weight: float = 2.0
+    sfm_obstacle_weight: float = 10.0
+    sfm_people_weight: float = 2.1
+
+    # cost weights [distance, heading, velocity, costmap, social]
+    weights: list[float] = field(default_factory=lambda: list(DEFAULT_WEIGHTS))
+    tie_eps: float = 1e-5  # totals within this of the best count as tied (then higher v, lower |w|)
+    compile: bool = False  # torch.compile the rollout step (slow first call; see docs/planner.md)
+
+    @property
+    def steps(self) -> int:
+        """Rollout steps T."""
+        return rollout_steps(self)
+
+    def validate(self) -> None:
+        """Refuse settings that would silently break the planner; the message names the field."""
+        validate_planner_config(self)
+
+
+def rollout_steps(cfg) -> int:
+    """Rollout steps T = round(sim_time / sim_granularity), at least 1 (works on OmegaConf nodes too)."""
+    return max(1, int(round(cfg.sim_time / cfg.sim_granularity)))
+
+
+def inscribed_radius(cfg) -> float:
+    """The costmap's inscribed radius: ``inscribed_radius`` or, when null, the robot radius."""
+    return float(cfg.robot_radius if cfg.inscribed_radius is None else cfg.inscribed_radius)
+
+
+def _fail(name: str, msg: str) -> ValueError:
+    return ValueError(f"planner.{name}: {msg}")
+
+
+def validate_planner_config(cfg) -> None:
+    """Checks of :class:`PlannerConfig` (also accepts an OmegaConf node with the same keys)."""
+    positive = ("rate_hz", "v_max", "w_max", "max_trans_acc", "max_rot_acc", "sim_time", "sim_granularity",
+                "wp_tolerance", "approach_distance", "robot_radius", "people_radius", "people_velocity",
+                "perception_range", "laser_range", "cost_scaling")
+    for name in positive:
+        v = getattr(cfg, name)
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise _fail(name, f"must be > 0, got {v!r}")
+    nonneg = ("v_min", "min_rot_vel", "xy_goal_tolerance", "naive_goal_time", "inflation_radius", "tie_eps",
+              "sfm_goal_weight", "sfm_obstacle_weight", "sfm_people_weight")
+    for name in nonneg:
+        v = getattr(cfg, name)
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            raise _fail(name, f"must be >= 0, got {v!r}")
+    if cfg.v_min > cfg.v_max:
+        raise _fail("v_min", f"must be <= planner.v_max={cfg.v_max}, got {cfg.v_min}")
+    if cfg.min_rot_vel > cfg.w_max:
+        raise _fail("min_rot_vel", f"must be <= planner.w_max={cfg.w_max}, got {cfg.min_rot_vel}")
+    if cfg.n_v < 2:
+        raise _fail("n_v", f"must be >= 2 (0 and v_max), got {cfg.n_v}")
+    if cfg.n_w < 1 or cfg.n_w % 2 == 0:
+        raise _fail("n_w", f"must be odd and >= 1 (symmetric around 0), got {cfg.n_w}")
+    if cfg.laser_stride < 1:
+        raise _fail("laser_stride", f"must be >= 1, got {cfg.laser_stride}")
+    if cfg.prediction not in PREDICTIONS:
+        raise _fail("prediction", f"expected one of {PREDICTIONS}, got {cfg.prediction!r}")
+    if cfg.obstacle_mode not in OBSTACLE_MODES:
+        raise _fail("obstacle_mode", f"expected one of {OBSTACLE_MODES}, got {cfg.obstacle_mode!r}")
+    if cfg.dtype not in DTYPES:
+        raise _fail("dtype", f"expected one of {DTYPES}, got {cfg.dtype!r}")
+    inscribed = inscribed_radius(cfg)
+    if not (math.isfinite(inscribed) and inscribed > 0):
+        raise _fail("inscribed_radius", f"must be > 0 (or null: robot_radius), got {cfg.inscribed_radius!r}")
+    if cfg.inflation_radius < inscribed:
+        raise _fail("inflation_radius",
+                    f"must be >= the inscribed radius {inscribed}, got {cfg.inflation_radius}")
+    w = list(cfg.weights)
+    if len(w) != len(WEIGHT_NAMES) or not all(isinstance(x, (int, float)) and math.isfinite(x) and x >= 0
+                                              for x in w):
+        raise _fail("weights", f"expected 5 finite numbers >= 0 {list(WEIGHT_NAMES)}, got {w!r}")

@@ -1,0 +1,379 @@
+"""The Social Force Window (SFW) planner, batched: DWA trajectory scoring plus an SFM "social work" cost.
+
+One call scores every candidate (v, w) of every row at once. Rows ``B``, candidates ``C``, people ``P``
+and laser points ``R`` are tensor dimensions; the only Python loop runs over the ``T`` rollout steps
+(10 by default), because each step depends on the previous one. The algorithm is the reference's
+(``shared/reference/sfw-reference.md`` section 2) with its four known defects fixed; docs/planner.md
+lists every choice. The SFM comes from :mod:`sfw_rl.sim.sfm`, the same functions that move the
+simulator's pedestrians, so prediction and simulation cannot drift apart.
+
+The DWA baseline is this planner with the social weight ``w_s = 0``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import torch
+from torch import Tensor
+
+from sfw_rl.sim.maps import WorldTensors
+from sfw_rl.sim.sfm import SFMParams, goal_force, robot_interaction, social_force_pairs, wrap_angle
+
+from .config import WEIGHT_NAMES, inscribed_radius, rollout_steps, validate_planner_config
+from .perception import PlannerInput
+
+# Where a command came from (PlannerOutput.source).
+GRID, APPROACH, AT_GOAL, BLOCKED = 0, 1, 2, 3
+# C_s is the social work integrated over the horizon in units of the reference's 0.25 s step: it equals
+# the reference's plain sum at the default granularity and no longer scales with the number of steps.
+WORK_REFERENCE_STEP = 0.25
+_LARGE = 1 << 30
+
+
+@dataclass
+class PlannerOutput:
+    """One planning cycle of ``B`` rows over ``C`` grid candidates and ``T`` rollout steps."""
+
+    cmd: Tensor  # [B,2] (v, w) to execute
+    costs: Tensor  # [B,5] C_d, C_h, C_v, C_o, C_s of the executed trajectory (0 when stopped)
+    total: Tensor  # [B,C] weighted cost J of each grid candidate, inf where rejected
+    valid: Tensor  # [B,C] bool
+    chosen: Tensor  # [B] long grid index of the command, -1 when it did not come from the grid
+    source: Tensor  # [B] long: GRID, APPROACH, AT_GOAL or BLOCKED
+    terms: Tensor  # [B,C,5] the five cost terms of every grid candidate
+    trajectories: Tensor | None = None  # [B,C,T,2] rollout positions (if asked for)
+
+
+def candidate_grid(cfg, device: torch.device | str = "cpu", dtype: torch.dtype = torch.float32) -> Tensor:
+    """The fixed candidate set [C,2]: n_v speeds in [0, v_max] x n_w turn rates, (0, 0) dropped.
+
+    Order as the reference enumerates them: speed ascending, then turn rates 0, +s, -s, +2s, -2s, ...
+    With the defaults (5 x 9) this is 44 candidates.
+    """
+    half = (cfg.n_w - 1) // 2
+    ws = [0.0]
+    for k in range(1, half + 1):
+        ws += [cfg.w_max * k / half, -cfg.w_max * k / half]
+    out = [(cfg.v_max * i / (cfg.n_v - 1), w) for i in range(cfg.n_v) for w in ws
+           if not (i == 0 and w == 0.0)]
+    return torch.tensor(out, device=device, dtype=dtype)
+
+
+def tie_rank(cands: Tensor) -> Tensor:
+    """Rank [C] of each candidate in the tie-break order: higher v first, then lower |w|, then index."""
+    c = cands.shape[0]
+    keys = sorted(range(c), key=lambda i: (-float(cands[i, 0]), abs(float(cands[i, 1])), i))
+    rank = torch.empty(c, dtype=torch.long, device=cands.device)
+    rank[torch.tensor(keys, device=cands.device)] = torch.arange(c, device=cands.device)
+    return rank
+
+
+def costmap_from_distance(distance: Tensor, inscribed: float, inflation: float, scaling: float) -> Tensor:
+    """Nav2-style normalised cost (cost/255) of each cell from its obstacle distance; inf where lethal.
+
+    Lethal within the inscribed radius (the footprint touches an obstacle), then
+    252 * exp(-scaling * (d - inscribed)) out to the inflation radius, 0 beyond.
+    """
+    inflated = 252.0 * torch.exp(-scaling * (distance - inscribed)) / 255.0
+    cost = torch.where(distance <= inflation, inflated, torch.zeros_like(distance))
+    return torch.where(distance <= inscribed, torch.full_like(distance, math.inf), cost)
+
+
+def planner_sfm(cfg, base: SFMParams | None = None) -> SFMParams:
+    """The SFM constants the planner uses: ``base`` (lightsfm defaults) with the planner config's weights
+    and obstacle mode applied (the reference read these parameters and never applied them)."""
+    base = base or SFMParams()
+    return replace(base, goal_weight=float(cfg.sfm_goal_weight),
+                   obstacle_weight=float(cfg.sfm_obstacle_weight), social_weight=float(cfg.sfm_people_weight),
+                   obstacle_mode=str(cfg.obstacle_mode))
+
+
+def compact(mask: Tensor, *tensors: Tensor) -> tuple[Tensor, ...]:
+    """Move the valid entries of ``mask`` [B,N] to the front of dim 1 (stable) and cut N to the largest
+    valid count, so padded people slots and laser misses cost nothing. Returns (mask, *tensors)."""
+    n_max = mask.shape[1]
+    n = int(mask.sum(-1).amax()) if mask.shape[0] and n_max else 0
+    if n == n_max:
+        return (mask, *tensors)
+    order = torch.argsort((~mask).to(torch.uint8), dim=1, stable=True)[:, :n]
+
+    def take(t: Tensor) -> Tensor:
+        idx = order.view(*order.shape, *([1] * (t.ndim - 2))).expand(*order.shape, *t.shape[2:])
+        return t.gather(1, idx)
+
+    return (take(mask), *(take(t) for t in tensors))
+
+
+def check_weights(weights: Tensor, batch: int) -> None:
+    """Weights must be [B,5], finite and >= 0; a bad row fails loudly instead of steering the robot."""
+    if weights.ndim != 2 or weights.shape != (batch, len(WEIGHT_NAMES)):
+        raise ValueError(f"planner weights: expected shape [{batch}, 5] {list(WEIGHT_NAMES)}, got "
+                         f"{list(weights.shape)}")
+    bad = ~torch.isfinite(weights) | (weights < 0)
+    if bool(bad.any()):
+        row, col = (int(i) for i in bad.nonzero()[0])
+        raise ValueError(f"planner weights: row {row} {WEIGHT_NAMES[col]} must be finite and >= 0, "
+                         f"got {float(weights[row, col])}")
+
+
+class SFWPlanner:
+    """Batched SFW planner over one world.
+
+    ``plan(inp, weights)`` takes a :class:`PlannerInput` of ``B`` rows and weights [B,5] in the order
+    [w_d, w_h, w_v, w_o, w_s] (each row its own weights, every call) and returns a :class:`PlannerOutput`.
+    """
+
+    def __init__(self, cfg, world: WorldTensors, sfm_params: SFMParams | None = None):
+        validate_planner_config(cfg)
+        self.cfg = cfg
+        self.device = torch.device(cfg.device)
+        self.dtype = getattr(torch, cfg.dtype)
+        self.sfm = planner_sfm(cfg, sfm_params)
+        # predicted people stop at their naive goal (reference: goal radius = person radius)
+        self.people_sfm = replace(self.sfm, goal_radius=float(cfg.people_radius))
+        self.steps = rollout_steps(cfg)
+        self.dt = float(cfg.sim_time) / self.steps
+        self.candidates = candidate_grid(cfg, self.device, self.dtype)  # [C,2]
+        self.rank = tie_rank(self.candidates)
+        self.world = world
+        self.resolution = float(world.resolution)
+        self.origin = (float(world.origin[0]), float(world.origin[1]))
+        self.bounds = tuple(float(b) for b in world.bounds)
+        distance = world.distance.to(self.device, self.dtype)
+        self.grid_shape = tuple(distance.shape)
+        self.cost_grid = costmap_from_distance(distance, inscribed_radius(cfg), float(cfg.inflation_radius),
+                                               float(cfg.cost_scaling)).reshape(-1)
+        self._step = torch.compile(self._step_impl, dynamic=True) if cfg.compile else self._step_impl
+
+    @property
+    def num_candidates(self) -> int:
+        return self.candidates.shape[0]
+
+    def default_weights(self, batch: int) -> Tensor:
+        """The config's weights repeated for ``batch`` rows, [B,5]."""
+        w = torch.tensor(list(self.cfg.weights), device=self.device, dtype=self.dtype)
+        return w.expand(batch, 5).clone()
+
+    # ------------------------------------------------------------------ pieces
+
+    def cell_cost(self, xy: Tensor) -> Tensor:
+        """Normalised costmap cost at points [...,2] (nearest cell); inf when lethal or off the map."""
+        h, w = self.grid_shape
+        col = torch.floor((xy[..., 0] - self.origin[0]) / self.resolution).long()
+        row = torch.floor((xy[..., 1] - self.origin[1]) / self.resolution).long()
+        x0, y0, x1, y1 = self.bounds
+        inside = (row >= 0) & (row < h) & (col >= 0) & (col < w) & (xy[..., 0] >= x0) & (xy[..., 0] <= x1) \
+            & (xy[..., 1] >= y0) & (xy[..., 1] <= y1)
+        cost = self.cost_grid[row.clamp(0, h - 1) * w + col.clamp(0, w - 1)]
+        return torch.where(inside, cost, torch.full_like(cost, math.inf))
+
+    def people_step(self, pos: Tensor, vel: Tensor, goal: Tensor, mask: Tensor, robot_pos: Tensor,
+                    robot_vel: Tensor) -> tuple[Tensor, Tensor]:
+        """Advance predicted people [...,P,2] one rollout step under the SFM: naive goal, the other
+        perceived people and the robot as an agent (world-frame velocity; forces from the state at the
+        start of the step). ``mask`` [...,P]; robot [...,2]. Unperceived slots keep zero velocity."""
+        p = self.people_sfm
+        speed = torch.full(pos.shape[:-1], float(self.cfg.people_velocity), device=pos.device,
+                           dtype=pos.dtype)
+        force = goal_force(pos, vel, goal, speed, p)
+        src_pos = torch.cat((pos, robot_pos.unsqueeze(-2).expand(*pos.shape[:-2], 1, 2)), -2)
+        src_vel = torch.cat((vel, robot_vel.unsqueeze(-2).expand(*vel.shape[:-2], 1, 2)), -2)
+        pair = social_force_pairs(pos, vel, src_pos, src_vel, p)  # [...,P,P+1,2]
+        n = pos.shape[-2]
+        not_self = ~torch.eye(n, n + 1, dtype=torch.bool, device=pos.device)
+        src_mask = torch.cat((mask, torch.ones_like(mask[..., :1])), -1)
+        pair_mask = mask.unsqueeze(-1) & src_mask.unsqueeze(-2) & not_self
+        force = force + torch.where(pair_mask.unsqueeze(-1), pair, torch.zeros_like(pair)).sum(-2)
+        vel = vel + force * self.dt
+        norm = torch.linalg.vector_norm(vel, dim=-1, keepdim=True)
+        vel = vel * (float(self.cfg.people_velocity) / norm.clamp(min=1e-12)).clamp(max=1.0)
+        vel = torch.where(mask.unsqueeze(-1), vel, torch.zeros_like(vel))
+        return pos + vel * self.dt, vel
+
+    def _step_impl(self, x: Tensor, y: Tensor, th: Tensor, v: Tensor, w: Tensor, vc: Tensor, wc: Tensor,
+                   pp: Tensor, pv: Tensor, goal: Tensor, mask: Tensor, radius: Tensor, pts: Tensor,
+                   pts_mask: Tensor, predict: bool, social: bool) -> tuple[Tensor, ...]:
+        """One rollout step of every candidate [B,K]: move the people (``predict``: per-candidate, from
+        the robot's state at the start of the step), ramp the velocity toward the sample under the
+        acceleration limits, integrate the unicycle, then score the new state.
+
+        Returns the new (x, y, th, v, w, people pos, people vel) and the step's normalised costmap cost,
+        validity (on the map, not lethal, no person hit) and social work, each [B,K].
+        """
+        cfg, dt = self.cfg, self.dt
+        av, aw = float(cfg.max_trans_acc) * dt, float(cfg.max_rot_acc) * dt
+        if predict:  # people react to the robot's state at the start of the step
+            robot_pos = torch.stack((x, y), -1)
+            robot_vel = torch.stack((v * torch.cos(th), v * torch.sin(th)), -1)
+            pp, pv = self.people_step(pp, pv, goal, mask, robot_pos, robot_vel)
+        v = v + (vc - v).clamp(-av, av)
+        w = w + (wc - w).clamp(-aw, aw)
+        mid = th + 0.5 * w * dt  # midpoint unicycle, as the simulator integrates
+        x = x + v * torch.cos(mid) * dt
+        y = y + v * torch.sin(mid) * dt
+        th = wrap_angle(th + w * dt)
+        robot = torch.stack((x, y), -1)
+        cost = self.cell_cost(robot)
+        ok = torch.isfinite(cost)
+        gap = torch.linalg.vector_norm(robot.unsqueeze(-2) - pp, dim=-1) - (float(cfg.robot_radius) + radius)
+        ok = ok & ~((gap <= 0) & mask).any(-1)
+        if social:
+            vel_world = torch.stack((v * torch.cos(th), v * torch.sin(th)), -1)
+            _, _, _, work = robot_interaction(robot, vel_world, float(cfg.robot_radius), pp, pv, mask, pts,
+                                              pts_mask, self.sfm)
+        else:
+            work = torch.zeros_like(x)
+        work = work.expand_as(x)
+        return x, y, th, v, w, pp, pv, cost, ok, work
+
+    def approach_command(self, inp: PlannerInput) -> Tensor:
+        """The reference's approach trajectory [B,2] near the goal: speed falls from v_max to v_min with
+        the goal distance, turn rate grows from min_rot_vel to w_max with the waypoint bearing."""
+        cfg = self.cfg
+        dist = torch.linalg.vector_norm(inp.goal - inp.pose[:, :2], dim=-1)
+        d = inp.waypoint - inp.pose[:, :2]
+        bearing = wrap_angle(torch.atan2(d[:, 1], d[:, 0]) - inp.pose[:, 2])
+        frac = (dist / float(cfg.approach_distance)).clamp(max=1.0)
+        v = float(cfg.v_min) + (float(cfg.v_max) - float(cfg.v_min)) * frac
+        w = torch.sign(bearing) * (float(cfg.min_rot_vel)
+                                   + (float(cfg.w_max) - float(cfg.min_rot_vel)) * bearing.abs() / math.pi)
+        return torch.stack((v, w), -1)
+
+    # ------------------------------------------------------------------ rollout
+
+    def rollout(self, inp: PlannerInput, cands: Tensor, social: bool = True,
+                trajectories: bool = False) -> dict[str, Tensor]:
+        """Roll out candidates ``cands`` [B,K,2] from every row's state and score them.
+
+        Returns ``terms`` [B,K,5] (C_d, C_h, C_v, C_o, C_s), ``valid`` [B,K] and, if asked, ``xy``
+        [B,K,T,2]. ``social=False`` skips the social work (C_s = 0), which changes no decision when every
+        row's w_s is 0.
+        """
+        cfg = self.cfg
+        b, k = cands.shape[:2]
+        dev, dt_ = self.device, self.dtype
+        exact = cfg.prediction == "exact"
+        shape = (b, k)
+        # contiguous copies: every step then sees the same layouts (one compiled graph, not two)
+        x, y, th = (inp.pose[:, i:i + 1].expand(shape).contiguous() for i in range(3))
+        v, w = (inp.vel[:, i:i + 1].expand(shape).contiguous() for i in range(2))
+        vc, wc = cands[..., 0], cands[..., 1]
+        mask = inp.people_mask.unsqueeze(1)  # [B,1,P]
+        radius = inp.people_radius.unsqueeze(1)
+        goal = (inp.people_pos + float(cfg.naive_goal_time) * inp.people_vel).unsqueeze(1)  # naive goals
+        pp = inp.people_pos.unsqueeze(1)
+        pv = inp.people_vel.unsqueeze(1)
+        if exact:
+            pp = pp.expand(b, k, *pp.shape[2:]).contiguous()
+            pv = pv.expand(b, k, *pv.shape[2:]).contiguous()
+        else:  # cheap: one prediction per row, the robot keeping its current velocity
+            seq = self._cheap_prediction(inp, goal, mask)
+        pts = inp.laser_points.unsqueeze(1)  # [B,1,R,2]
+        pts_mask = inp.laser_mask.unsqueeze(1)
+        valid = torch.ones(shape, dtype=torch.bool, device=dev)
+        cost_sum = torch.zeros(shape, device=dev, dtype=dt_)
+        work_sum = torch.zeros(shape, device=dev, dtype=dt_)
+        xy = []
+        for step in range(self.steps):
+            if not exact:
+                pp, pv = seq[step]
+            x, y, th, v, w, pp, pv, cost, ok, work = self._step(x, y, th, v, w, vc, wc, pp, pv, goal, mask,
+                                                                 radius, pts, pts_mask, exact, social)
+            valid = valid & ok
+            cost_sum = cost_sum + torch.where(ok, cost, torch.zeros_like(cost))
+            work_sum = work_sum + work
+            if trajectories:
+                xy.append(torch.stack((x, y), -1))
+        d = inp.waypoint.unsqueeze(1) - torch.stack((x, y), -1)
+        c_d = (d * d).sum(-1)
+        c_h = wrap_angle(torch.atan2(d[..., 1], d[..., 0]) - th).abs() / math.pi
+        c_v = (float(cfg.v_max) - v).abs() / float(cfg.v_max)
+        c_o = cost_sum / self.steps
+        c_s = work_sum * (self.dt / WORK_REFERENCE_STEP)
+        out = {"terms": torch.stack((c_d, c_h, c_v, c_o, c_s), -1), "valid": valid}
+        if trajectories:
+            out["xy"] = torch.stack(xy, 2)
+        return out
+
+    def _cheap_prediction(self, inp: PlannerInput, goal: Tensor, mask: Tensor) -> list[tuple[Tensor, Tensor]]:
+        """People positions after each step [B,1,P,2], predicted once per row against a robot that keeps
+        its current (v, w): shared by all candidates, so the SFM runs B*P*P times per step, not B*C*P*P."""
+        pp, pv = inp.people_pos.unsqueeze(1), inp.people_vel.unsqueeze(1)
+        x, y, th = inp.pose[:, 0:1], inp.pose[:, 1:2], inp.pose[:, 2:3]
+        v, w = inp.vel[:, 0:1], inp.vel[:, 1:2]
+        seq = []
+        for _ in range(self.steps):
+            robot_pos = torch.stack((x, y), -1)
+            robot_vel = torch.stack((v * torch.cos(th), v * torch.sin(th)), -1)
+            pp, pv = self.people_step(pp, pv, goal, mask, robot_pos, robot_vel)
+            mid = th + 0.5 * w * self.dt
+            x, y = x + v * torch.cos(mid) * self.dt, y + v * torch.sin(mid) * self.dt
+            th = wrap_angle(th + w * self.dt)
+            seq.append((pp, pv))
+        return seq
+
+    # ------------------------------------------------------------------ decision
+
+    @staticmethod
+    def _compacted(inp: PlannerInput) -> PlannerInput:
+        """The same input with unperceived people and laser misses dropped where no row needs them."""
+        pm, ppos, pvel, prad = compact(inp.people_mask, inp.people_pos, inp.people_vel, inp.people_radius)
+        lm, pts = compact(inp.laser_mask, inp.laser_points)
+        return replace(inp, people_mask=pm, people_pos=ppos, people_vel=pvel, people_radius=prad,
+                       laser_mask=lm, laser_points=pts)
+
+    @torch.no_grad()
+    def plan(self, inp: PlannerInput, weights: Tensor, trajectories: bool = False) -> PlannerOutput:
+        """Choose a command for every row.
+
+        Order of the rules: within ``xy_goal_tolerance`` of the goal stop; within ``approach_distance``
+        use the approach trajectory if it is valid; else the lowest-cost valid grid candidate (ties:
+        higher v, then lower |w|); when every candidate is rejected, stop.
+        """
+        cfg = self.cfg
+        inp = self._compacted(inp.to(self.device, self.dtype))
+        b = inp.batch_size
+        weights = torch.as_tensor(weights).to(self.device, self.dtype)
+        check_weights(weights, b)
+        social = bool((weights[:, 4] > 0).any())
+        grid = self.candidates.unsqueeze(0).expand(b, -1, -1)
+        approach = self.approach_command(inp)
+        dist = torch.linalg.vector_norm(inp.goal - inp.pose[:, :2], dim=-1)
+        at_goal = dist < float(cfg.xy_goal_tolerance)
+        near = ~at_goal & (dist < float(cfg.approach_distance))
+        with_approach = bool(near.any())
+        # the approach trajectory rides along as column C, when some row needs it
+        cands = torch.cat((grid, approach.unsqueeze(1)), 1) if with_approach else grid
+        roll = self.rollout(inp, cands, social, trajectories)
+        c = self.num_candidates
+        terms_all, valid_all = roll["terms"], roll["valid"]
+        total_all = (terms_all * weights.unsqueeze(1)).sum(-1)
+        total_all = torch.where(valid_all, total_all, torch.full_like(total_all, math.inf))
+        terms, valid, total = terms_all[:, :c], valid_all[:, :c], total_all[:, :c]
+
+        best = total.amin(-1, keepdim=True)
+        tied = valid & (total <= best + float(cfg.tie_eps))
+        ranked = torch.where(tied, self.rank.expand(b, c), torch.full((b, c), _LARGE, device=self.device))
+        pick = ranked.argmin(-1)
+        any_valid = valid.any(-1)
+
+        use_approach = near & valid_all[:, c] if with_approach else near
+        use_grid = ~at_goal & ~use_approach & any_valid
+        source = torch.full((b,), BLOCKED, dtype=torch.long, device=self.device)
+        source = torch.where(use_grid, torch.full_like(source, GRID), source)
+        source = torch.where(use_approach, torch.full_like(source, APPROACH), source)
+        source = torch.where(at_goal, torch.full_like(source, AT_GOAL), source)
+
+        rows = torch.arange(b, device=self.device)
+        zeros2 = torch.zeros(b, 2, device=self.device, dtype=self.dtype)
+        cmd = torch.where(use_grid.unsqueeze(-1), self.candidates[pick], zeros2)
+        cmd = torch.where(use_approach.unsqueeze(-1), approach, cmd)
+        costs = torch.where(use_grid.unsqueeze(-1), terms[rows, pick], torch.zeros(b, 5, device=self.device,
+                                                                                   dtype=self.dtype))
+        if with_approach:
+            costs = torch.where(use_approach.unsqueeze(-1), terms_all[:, c], costs)
+        chosen = torch.where(use_grid, pick, torch.full_like(pick, -1))
+        return PlannerOutput(cmd=cmd, costs=costs, total=total, valid=valid, chosen=chosen, source=source,
+                             terms=terms, trajectories=roll["xy"][:, :c] if trajectories else None)

@@ -1,0 +1,327 @@
+"""SFW planner: config, candidate grid, costmap, decision rules, perception, closed loop (SFW vs DWA)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+import torch
+from omegaconf import OmegaConf
+
+from sfw_rl.planner import (
+    AT_GOAL,
+    BLOCKED,
+    GRID,
+    PlannerConfig,
+    PlannerInput,
+    SFWPlanner,
+    candidate_grid,
+    perceive,
+)
+from sfw_rl.planner.benchmark import random_inputs, random_weights
+from sfw_rl.planner.closed_loop import control_hold, drive
+from sfw_rl.planner.sfw import APPROACH, costmap_from_distance
+from sfw_rl.sim.config import SimConfig
+from sfw_rl.sim.maps import build_world_tensors
+from sfw_rl.sim.simulator import Simulator
+from sfw_rl.sim.world import load_world, parse_world
+
+CONF = Path(__file__).resolve().parents[1] / "conf" / "planner"
+
+ROOM = {
+    "name": "room",
+    "bounds": [0, 0, 10, 6],
+    "walls": [{"points": [[0, 0], [10, 0], [10, 6], [0, 6]], "closed": True}],
+    "scenarios": {
+        "empty": {"robot": {"start": [1.0, 3.0, 0.0], "goal": [9.0, 3.0]}, "time_limit": 40},
+        "headon": {"robot": {"start": [1.0, 3.0, 0.0], "goal": [9.0, 3.0]}, "time_limit": 40,
+                   "pedestrians": [{"start": [9.0, 3.05], "waypoints": [[0.5, 3.05]], "cyclic": False,
+                                    "speed": 0.5}]},
+    },
+}
+
+
+@pytest.fixture(scope="module")
+def room():
+    return parse_world(ROOM)
+
+
+@pytest.fixture(scope="module")
+def default_wt():
+    return build_world_tensors(load_world("default"), "cpu")
+
+
+def _input(pose, vel=(0.0, 0.0), waypoint=None, goal=None, people=(), points=()) -> PlannerInput:
+    """A one-row input; people as (x, y, vx, vy)."""
+    f = torch.float32
+    x, y, th = pose
+    wp = waypoint or (x + 2 * math.cos(th), y + 2 * math.sin(th))
+    people = list(people) or [(0.0, 0.0, 0.0, 0.0)]
+    seen = [bool(p != (0.0, 0.0, 0.0, 0.0)) for p in people]
+    pts = list(points) or [(0.0, 0.0)]
+    return PlannerInput(
+        pose=torch.tensor([pose], dtype=f), vel=torch.tensor([vel], dtype=f),
+        waypoint=torch.tensor([wp], dtype=f),
+        goal=torch.tensor([goal or (x + 8 * math.cos(th), y + 8 * math.sin(th))], dtype=f),
+        people_pos=torch.tensor([[p[:2] for p in people]], dtype=f),
+        people_vel=torch.tensor([[p[2:] for p in people]], dtype=f), people_mask=torch.tensor([seen]),
+        people_radius=torch.full((1, len(people)), 0.35), laser_points=torch.tensor([pts], dtype=f),
+        laser_mask=torch.tensor([[bool(points)] * len(pts)]))
+
+
+# ---------------------------------------------------------------------- config
+
+
+def test_config_validation_names_the_field():
+    PlannerConfig().validate()
+    cases = [({"sim_time": 0.0}, "planner.sim_time"), ({"prediction": "magic"}, "planner.prediction"),
+             ({"n_w": 4}, "planner.n_w"), ({"weights": [1, 1, 1, 1]}, "planner.weights"),
+             ({"weights": [1, 1, 1, 1, -1]}, "planner.weights"), ({"v_min": 1.0}, "planner.v_min"),
+             ({"inflation_radius": 0.3}, "planner.inflation_radius"),
+             ({"laser_stride": 0}, "planner.laser_stride"),
+             ({"obstacle_mode": "max"}, "planner.obstacle_mode")]
+    for kw, field in cases:
+        with pytest.raises(ValueError, match=field):
+            replace(PlannerConfig(), **kw).validate()
+
+
+@pytest.mark.parametrize("name", ["sfw", "dwa"])
+def test_yaml_configs_match_schema(name):
+    """The Hydra group files use exactly the schema's keys; dwa differs from sfw only by name and w_s."""
+    node = OmegaConf.create({"device": "cpu", "planner": OmegaConf.load(CONF / f"{name}.yaml")})
+    OmegaConf.resolve(node)  # ${device} points at the app root, as in conf/train.yaml
+    cfg = OmegaConf.merge(OmegaConf.structured(PlannerConfig), node.planner)
+    obj: PlannerConfig = OmegaConf.to_object(cfg)
+    obj.validate()
+    assert set(OmegaConf.load(CONF / f"{name}.yaml")) == set(PlannerConfig.__dataclass_fields__)
+    assert obj.name == name
+    expected = [1.0, 0.6, 0.8, 2.0, 2.0 if name == "sfw" else 0.0]
+    assert obj.weights == expected
+    base = replace(obj, name="sfw", weights=[1.0, 0.6, 0.8, 2.0, 2.0])
+    assert base == replace(PlannerConfig(), device="cpu")
+
+
+def test_candidate_grid():
+    c = candidate_grid(PlannerConfig())
+    assert c.shape == (44, 2)
+    assert not ((c[:, 0] == 0) & (c[:, 1] == 0)).any()
+    assert torch.allclose(torch.unique(c[:, 0]), torch.tensor([0.0, 0.15, 0.3, 0.45, 0.6]))
+    assert torch.allclose(torch.unique(c[:, 1]), torch.linspace(-1.5, 1.5, 9))
+    assert candidate_grid(replace(PlannerConfig(), n_v=7, n_w=11)).shape == (7 * 11 - 1, 2)
+
+
+def test_costmap_formula():
+    d = torch.tensor([0.0, 0.39, 0.4, 0.41, 0.5, 0.55, 0.56, 2.0])
+    c = costmap_from_distance(d, 0.4, 0.55, 3.0)
+    assert torch.isinf(c[:3]).all()  # lethal inside (and on) the inscribed radius
+    assert c[3].item() == pytest.approx(252 * math.exp(-3 * 0.01) / 255)
+    assert c[5].item() == pytest.approx(252 * math.exp(-3 * 0.15) / 255)
+    assert (c[6:] == 0).all()
+
+
+def test_weights_are_validated(default_wt):
+    pl = SFWPlanner(PlannerConfig(), default_wt)
+    inp = random_inputs(default_wt, 2, 2, PlannerConfig())
+    for bad, msg in [(torch.ones(2, 4), "shape"), (torch.tensor([[1, 1, 1, 1, -0.1]] * 2), "social"),
+                     (torch.tensor([[1, float("nan"), 1, 1, 1]] * 2), "heading"),
+                     (torch.ones(3, 5), "shape")]:
+        with pytest.raises(ValueError, match=msg):
+            pl.plan(inp, bad)
+
+
+# ---------------------------------------------------------------------- decisions
+
+
+def test_output_shapes_and_consistency(default_wt):
+    cfg = PlannerConfig()
+    pl = SFWPlanner(cfg, default_wt)
+    b = 16
+    inp = random_inputs(default_wt, b, 4, cfg, seed=2)
+    out = pl.plan(inp, random_weights(b), trajectories=True)
+    assert out.cmd.shape == (b, 2) and out.costs.shape == (b, 5) and out.total.shape == (b, 44)
+    assert out.valid.shape == (b, 44) and out.terms.shape == (b, 44, 5) and out.chosen.shape == (b,)
+    assert out.trajectories.shape == (b, 44, 10, 2)
+    assert torch.isinf(out.total[~out.valid]).all() and torch.isfinite(out.total[out.valid]).all()
+    grid = out.source == GRID
+    rows = grid.nonzero().squeeze(-1)
+    assert torch.equal(out.cmd[grid], pl.candidates[out.chosen[grid]])
+    assert torch.equal(out.costs[grid], out.terms[rows, out.chosen[grid]])
+    assert (out.total[rows, out.chosen[grid]] <= out.total[grid].amin(-1) + cfg.tie_eps).all()
+    assert (out.chosen[~grid] == -1).all()
+    # trajectories start one step from the current pose and the first step of a straight candidate is straight
+    step0 = out.trajectories[:, :, 0] - inp.pose[:, None, :2]
+    assert (torch.linalg.vector_norm(step0, dim=-1) <= cfg.v_max * pl.dt + 1e-5).all()
+
+
+def test_ties_prefer_higher_speed_then_lower_turn(room):
+    """With every weight 0 all valid candidates tie: full speed straight ahead wins."""
+    wt = build_world_tensors(room, "cpu")
+    pl = SFWPlanner(PlannerConfig(), wt)
+    out = pl.plan(_input((3.0, 3.0, 0.0)), torch.zeros(1, 5))
+    assert out.cmd[0].tolist() == pytest.approx([0.6, 0.0])
+    # heading cost only, waypoint to the left: a left turn, and the sharper one wins only on cost
+    out = pl.plan(_input((3.0, 3.0, 0.0), waypoint=(3.0, 5.0)), torch.tensor([[0.0, 1.0, 0.0, 0.0, 0.0]]))
+    assert out.cmd[0, 1] > 0
+
+
+def test_goal_rules(room):
+    wt = build_world_tensors(room, "cpu")
+    cfg = PlannerConfig()
+    pl = SFWPlanner(cfg, wt)
+    w = pl.default_weights(1)
+    out = pl.plan(_input((5.0, 3.0, 0.0), goal=(5.1, 3.0), waypoint=(5.1, 3.0)), w)
+    assert out.source.item() == AT_GOAL and out.cmd.tolist() == [[0.0, 0.0]]
+    # 1 m from the goal, waypoint 45 degrees to the left: the approach trajectory of the reference
+    target = (5.0 + 0.5**0.5, 3.0 + 0.5**0.5)
+    inp = _input((5.0, 3.0, 0.0), goal=target, waypoint=target)
+    out = pl.plan(inp, w)
+    assert out.source.item() == APPROACH
+    v = cfg.v_min + (cfg.v_max - cfg.v_min) * 1.0 / cfg.approach_distance
+    wz = cfg.min_rot_vel + (cfg.w_max - cfg.min_rot_vel) * 0.25
+    assert out.cmd[0].tolist() == pytest.approx([v, wz], abs=1e-5)
+
+
+def test_all_rejected_stops(room):
+    """Facing a wall 1 cm beyond the inscribed radius at full speed: every candidate hits it."""
+    wt = build_world_tensors(room, "cpu")
+    pl = SFWPlanner(PlannerConfig(), wt)
+    out = pl.plan(_input((9.55, 3.0, 0.0), vel=(0.6, 0.0)), pl.default_weights(1))
+    assert not out.valid.any() and out.source.item() == BLOCKED and out.cmd.tolist() == [[0.0, 0.0]]
+
+
+def test_person_collision_uses_both_radii(room):
+    """A person standing 2.2 m ahead: full speed straight covers 1.5 m in the 2.5 s horizon, which touches
+    them only with both radii counted (2.2 - 0.4 - 0.35 = 1.45 m; the reference's robot radius alone
+    would leave 1.8 m). Braking (v = 0 candidates: 1.03 m under the 0.15 m/s^2 limit) stays valid. With
+    the social force off the predicted person does not step back from the robot, so it stays put."""
+    wt = build_world_tensors(room, "cpu")
+    pl = SFWPlanner(PlannerConfig(sfm_people_weight=0.0), wt)
+    inp = _input((3.0, 3.0, 0.0), vel=(0.6, 0.0), people=[(5.2, 3.0, 0.0, 0.0)])
+    out = pl.plan(inp, pl.default_weights(1))
+    straight = (pl.candidates[:, 1] == 0) & (pl.candidates[:, 0] == 0.6)
+    assert not out.valid[0, straight].any()
+    assert out.valid[0, pl.candidates[:, 0] == 0].all()
+
+
+def test_rows_are_independent(default_wt):
+    """A row's decision does not depend on the other rows of the batch."""
+    for pred in ("exact", "cheap"):
+        cfg = PlannerConfig(prediction=pred, laser_stride=5)
+        pl = SFWPlanner(cfg, default_wt)
+        inp = random_inputs(default_wt, 6, 5, cfg, seed=4)
+        w = random_weights(6, seed=5)
+        full = pl.plan(inp, w)
+        for i in range(6):
+            one = pl.plan(inp.index(i), w[i:i + 1])
+            assert torch.equal(one.cmd[0], full.cmd[i])
+            assert torch.allclose(one.costs[0], full.costs[i], atol=1e-5)
+
+
+def test_dwa_skip_equals_sfw_with_zero_social_weight(default_wt):
+    """DWA (w_s = 0 on every row) skips the social work; its choices equal the SFW planner's with w_s = 0
+    computed with the social work present (forced by one extra row with w_s > 0)."""
+    cfg = PlannerConfig(laser_stride=5)
+    pl = SFWPlanner(cfg, default_wt)
+    b = 24
+    inp = random_inputs(default_wt, b + 1, 6, cfg, seed=8)
+    w = random_weights(b + 1, seed=9)
+    w[:b, 4] = 0.0
+    with_social = pl.plan(inp, w)  # row b has w_s > 0, so C_s is computed for everyone
+    dwa = pl.plan(inp.index(slice(0, b)), w[:b])
+    assert torch.equal(dwa.cmd, with_social.cmd[:b]) and torch.equal(dwa.chosen, with_social.chosen[:b])
+    assert (dwa.costs[:, 4] == 0).all() and (with_social.costs[:b, 4] > 0).any()
+
+
+def test_float32_agrees_with_float64():
+    wt32 = build_world_tensors(load_world("default"), "cpu")
+    wt64 = build_world_tensors(load_world("default"), "cpu", dtype=torch.float64)
+    cfg = PlannerConfig(laser_stride=10)
+    inp = random_inputs(wt64, 64, 5, cfg, seed=12, dtype=torch.float64)
+    w = random_weights(64, seed=13, dtype=torch.float64)
+    o32 = SFWPlanner(cfg, wt32).plan(inp, w)
+    o64 = SFWPlanner(replace(cfg, dtype="float64"), wt64).plan(inp, w)
+    assert (o32.chosen == o64.chosen).float().mean() >= 0.95
+    same = o32.chosen == o64.chosen
+    assert torch.allclose(o32.costs[same].double(), o64.costs[same], atol=1e-3)
+
+
+def test_cheap_prediction_mostly_agrees_with_exact(default_wt):
+    """Cheap (shared) people prediction picks the exact prediction's candidate on most random states."""
+    cfg = PlannerConfig(laser_stride=10)
+    inp = random_inputs(default_wt, 100, 6, cfg, seed=21, min_people=1, near_goal_fraction=0.0)
+    w = random_weights(100, seed=22)
+    exact = SFWPlanner(cfg, default_wt).plan(inp, w)
+    cheap = SFWPlanner(replace(cfg, prediction="cheap"), default_wt).plan(inp, w)
+    assert (exact.chosen == cheap.chosen).float().mean() >= 0.8
+
+
+# ---------------------------------------------------------------------- perception
+
+
+def test_perceive_from_simulator():
+    world = load_world("default")
+    sim = Simulator(world, SimConfig(), batch_size=3, scenarios=["passing"])
+    sim.reset()
+    cfg = PlannerConfig(perception_range=5.0, laser_stride=1)
+    inp = perceive(sim, sim.scan(), cfg)
+    st = sim.state
+    dist = torch.linalg.vector_norm(st.ped_pos - st.pose[:, None, :2], dim=-1)
+    assert torch.equal(inp.people_mask, st.ped_mask & (dist <= 5.0))
+    assert inp.laser_points.shape == (3, 360, 2) and inp.laser_mask.shape == (3, 360)
+    ranges = sim.scan()
+    assert not (inp.laser_mask & (ranges >= 3.0)).any()
+    # no kept hit lies on a perceived person
+    d = torch.linalg.vector_norm(inp.laser_points.unsqueeze(2) - st.ped_pos.unsqueeze(1), dim=-1)
+    on_person = ((d < 0.36) & inp.people_mask.unsqueeze(1)).any(-1)
+    assert not (on_person & inp.laser_mask).any()
+    assert torch.equal(inp.waypoint, sim.waypoint(cfg.wp_tolerance))
+    strided = perceive(sim, ranges, replace(cfg, laser_stride=5))
+    assert strided.laser_points.shape == (3, 72, 2)
+
+
+# ---------------------------------------------------------------------- closed loop
+
+
+def test_rate_must_divide():
+    assert control_hold(10.0, 0.1) == 1 and control_hold(5.0, 0.1) == 2
+    with pytest.raises(ValueError, match="rate_hz"):
+        control_hold(3.0, 0.1)
+
+
+def test_closed_loop_sfw_and_dwa(room):
+    """Open room, rows: SFW / DWA alone, SFW / DWA with a person walking head-on along the robot's line.
+    All reach the goal; SFW keeps a larger minimum distance to the person than DWA."""
+    sim = Simulator(room, SimConfig(), batch_size=4, scenarios=["empty", "headon"])
+    sim.reset(scenario=torch.tensor([0, 0, 1, 1]))
+    cfg = PlannerConfig(laser_stride=5)
+    pl = SFWPlanner(cfg, sim.wt)
+    w = pl.default_weights(4)
+    w[1, 4] = w[3, 4] = 0.0  # DWA rows
+    res = drive(sim, pl, w, record=True)
+    assert res.success.all(), res
+    assert not (res.collided_person | res.collided_wall).any()
+    assert math.isinf(res.min_person_gap[0]) and math.isinf(res.min_person_gap[1])
+    assert res.min_person_gap[2] > res.min_person_gap[3] > 0
+    assert (res.path_length > 7.5).all() and (res.mean_speed > 0.2).all()
+    n = res.record["pose"].shape[0]
+    assert res.record["cmd"].shape == (n, 4, 2) and res.record["weights"].shape == (n, 4, 5)
+    assert res.record["costs"].shape == (n, 4, 5) and res.record["people_pos"].shape == (n, 4, 1, 2)
+    assert res.time.max() == pytest.approx(n * sim.cfg.dt, abs=1e-4)
+
+
+def test_drive_max_time_and_callable_weights(room):
+    sim = Simulator(room, SimConfig(), batch_size=2, scenarios=["empty"])
+    sim.reset()
+    pl = SFWPlanner(PlannerConfig(laser_stride=10, prediction="cheap"), sim.wt)
+    calls = []
+
+    def weights(state):
+        calls.append(state.t.clone())
+        return pl.default_weights(2)
+
+    res = drive(sim, pl, weights, max_time=1.0)
+    assert len(calls) == 10
+    assert res.timed_out.all() and not res.success.any()
+    assert res.time.tolist() == pytest.approx([1.0, 1.0], abs=1e-5)

@@ -1,0 +1,59 @@
+"""The training app end to end: smoke run, checkpoint, evaluation, sweeps through two launchers."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_train(tmp_path: Path, *overrides: str, timeout: int = 240) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=str(ROOT), HYDRA_FULL_ERROR="0")
+    return subprocess.run([sys.executable, "-m", "sfw_rl.train", *overrides], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_smoke_trains_checkpoints_and_evaluates(tmp_path):
+    out = tmp_path / "run"
+    r = run_train(tmp_path, "+experiment=smoke", f"hydra.run.dir={out}")
+    assert r.returncode == 0, r.stderr[-3000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["frames"] >= 128 and summary["updates"] > 0
+    assert (out / "checkpoints" / "latest.pt").exists()
+    assert 0.0 <= summary["eval/success"] <= 1.0
+    assert "checkpoint:" in r.stdout and "run folder:" in r.stdout
+    logs = list((out / "logs").rglob("*.csv"))
+    assert logs, "CSV logger wrote nothing"
+
+
+@pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
+def test_multirun_sweep_over_social_coefficient(tmp_path, launcher):
+    sweep = tmp_path / "sweep"
+    extra = ["hydra.launcher.n_jobs=2"] if launcher == "joblib" else ["hydra.launcher.timeout_min=5"]
+    r = run_train(tmp_path, "-m", "+experiment=smoke", "reward.c_s=1.0,5.0", f"hydra/launcher={launcher}",
+                  f"hydra.sweep.dir={sweep}", "evaluation.baseline=false", *extra, timeout=400)
+    assert r.returncode == 0, r.stderr[-3000:]
+    summaries = sorted(sweep.rglob("summary.json"))
+    assert len(summaries) == 2, [str(p) for p in sweep.rglob("*")][:50]
+    folders = {p.parent for p in summaries}
+    assert len(folders) == 2
+    for p in summaries:
+        assert (p.parent / "checkpoints" / "latest.pt").exists()
+        assert (p.parent / ".hydra" / "config.yaml").exists()
+
+
+def test_unknown_key_fails_before_any_work(tmp_path):
+    out = tmp_path / "bad"
+    r = run_train(tmp_path, "+experiment=smoke", "reward.c_x=1", f"hydra.run.dir={out}")
+    assert r.returncode != 0
+    assert "c_x" in r.stderr
+    assert not out.exists()
+
+
+def test_wrong_type_fails_with_the_key(tmp_path):
+    r = run_train(tmp_path, "+experiment=smoke", "agent.lr=fast", f"hydra.run.dir={tmp_path / 'bad'}")
+    assert r.returncode != 0 and "agent.lr" in r.stderr
