@@ -9,7 +9,7 @@ defaults:
   - reward: paper
   - weights: paper
   - agent: sac
-  - collector: single
+  - collector: multi_sync
   - logger: csv
   - evaluation: default
   - record: default

@@ -156,7 +156,7 @@ class Trainer:
             opt.step()
         self.target.step()
         self.updates += 1
-        return {k: float(v) for k, v in losses.items() if v.numel() == 1}
+        return {k: float(v.detach()) for k, v in losses.items() if v.numel() == 1}
 
     def _held_out(self, policy, prefix: str) -> dict[str, float]:
         """Success, collision rate and return of ``policy`` on every held-out episode x run; with

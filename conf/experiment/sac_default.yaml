@@ -4,14 +4,14 @@
 defaults:
   - override /scenario: train
 name: sac_default
-env: {batch_size: 16}
+env: {batch_size: 32}  # 2 collector workers x 16 rows
 agent:
   batch_size: 256
   updates_per_batch: 32
-  warmup_frames: 2000
+  warmup_frames: 4000
   random_prob: 0.3
-  random_decay_frames: 15000
-collector: {frames_per_batch: 256, total_frames: 60000}
+  random_decay_frames: 20000
+collector: {kind: multi_sync, frames_per_batch: 256, total_frames: 80000}
 evaluation:
   episodes:
     - {world: paper_train, scenario: ep01}

@@ -9,7 +9,7 @@ partial ``_reset`` mask while the others go on.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -155,7 +155,7 @@ class SFWEnv(EnvBase):
             ranges = sim.scan()
             step_work = sim.social_work(ranges, self.planner.sfm)
             work = work + step_work
-            out = self.planner.plan(perceive(sim, ranges, self.parts.planner), weights, self.trace_candidates)
+            out = self._plan(perceive(sim, ranges, self.parts.planner), weights)
             if self.trace_enabled:
                 self._record(out.cmd, out.costs, weights, step_work, ranges)
                 if self.trace_candidates:
@@ -194,6 +194,32 @@ class SFWEnv(EnvBase):
              "done": terminated | truncated, "terminated": terminated, "truncated": truncated},
             batch_size=self.batch_size, device=self.device,
         )
+
+    def _plan(self, inp, weights: torch.Tensor):
+        """Plan for the rows still running only: finished rows are frozen until reset, so an evaluation
+        whose episodes end at different times stops paying for the finished ones."""
+        active = ~self.sim.state.done
+        n_active = int(active.sum())
+        if n_active == active.numel():
+            return self.planner.plan(inp, weights, self.trace_candidates)
+        rows = active.nonzero().squeeze(-1)
+        b = active.numel()
+        if n_active == 0:
+            sub = self.planner.plan(inp.index(slice(0, 1)), weights[:1], self.trace_candidates)
+            rows = rows[:0]
+        else:
+            sub = self.planner.plan(inp.index(rows), weights[rows], self.trace_candidates)
+
+        def full(x: torch.Tensor | None, fill: float = 0.0) -> torch.Tensor | None:
+            if x is None:
+                return None
+            out = torch.full((b, *x.shape[1:]), fill, dtype=x.dtype, device=x.device)
+            out[rows] = x[: rows.numel()]
+            return out
+
+        return replace(sub, cmd=full(sub.cmd), costs=full(sub.costs), total=full(sub.total, float("inf")),
+                       valid=full(sub.valid), chosen=full(sub.chosen, -1), source=full(sub.source),
+                       terms=full(sub.terms), trajectories=full(sub.trajectories))
 
     def _record(self, cmd: torch.Tensor, costs: torch.Tensor, weights: torch.Tensor, work: torch.Tensor,
                 ranges: torch.Tensor) -> None:
