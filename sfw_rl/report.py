@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import torch
 
 from sfw_rl.metrics import PROXEMICS_BANDS
-from sfw_rl.stats import bootstrap_ci
+from sfw_rl.stats import stratified_bootstrap_ci
 
 if TYPE_CHECKING:
     from sfw_rl.evaluate import EvaluateConfig, WorldResult
@@ -70,18 +70,20 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
             table.append(entry)
     averages: list[dict] = []
     for me in methods:
-        per_ep = [t for t in table if t["method"] == me]
         sel = [r for r in rows if r["method"] == me]
-        succ = torch.tensor([r["success"] for r in sel])
         avg = {"episode": "average", "method": me, "runs": len(sel)}
         for key, title, scale, so in COLUMNS:
-            vals = torch.tensor([t[title] for t in per_ep], dtype=torch.float64)
-            vals = vals[~torch.isnan(vals)]
-            avg[title] = float(vals.mean()) if vals.numel() else float("nan")
-            run_vals = torch.tensor([float(r["success"]) if key == "success" else r[key] for r in sel])
-            if so:
-                run_vals = run_vals[succ]
-            mean, lo, hi = bootstrap_ci(run_vals * scale, n_boot=cfg.n_boot, seed=cfg.seed)
+            # the mean of the per-episode cells, with runs resampled within each episode for the interval
+            groups = []
+            for ep in episodes:
+                ep_runs = [r for r in sel if r["episode"] == ep]
+                vals = torch.tensor([float(r["success"]) if key == "success" else r[key] for r in ep_runs],
+                                    dtype=torch.float64)
+                if so:
+                    vals = vals[torch.tensor([r["success"] for r in ep_runs], dtype=torch.bool)]
+                groups.append(vals * scale)
+            mean, lo, hi = stratified_bootstrap_ci(groups, n_boot=cfg.n_boot, seed=cfg.seed)
+            avg[title] = mean
             avg[f"{title} CI"] = (lo, hi)
         averages.append(avg)
 

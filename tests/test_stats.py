@@ -43,3 +43,13 @@ def test_degenerate_inputs() -> None:
     assert bootstrap_ci([0.7]) == (0.7, 0.7, 0.7)
     with pytest.raises(ValueError):
         bootstrap_ci([1.0, 2.0], alpha=0.0)
+
+
+def test_stratified_bootstrap_matches_mean_of_group_means_and_brackets_it():
+    from sfw_rl.stats import stratified_bootstrap_ci
+
+    groups = [np.array([1.0, 1.0, 0.0, 1.0]), np.array([0.0, 0.0]), np.array([np.nan]), np.array([5.0, 7.0])]
+    mean, lo, hi = stratified_bootstrap_ci(groups, n_boot=500, seed=3)
+    assert mean == pytest.approx((0.75 + 0.0 + 6.0) / 3)
+    assert lo <= mean <= hi
+    assert stratified_bootstrap_ci(groups, n_boot=500, seed=3) == (mean, lo, hi)
