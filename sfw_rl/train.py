@@ -329,6 +329,12 @@ def main(dcfg: DictConfig) -> None:
         discard_run_dir(run_dir)
         print(f"config error: {e}", file=sys.stderr)
         sys.exit(2)
+    launcher = str(HydraConfig.get().launcher.get("_target_", ""))
+    if "joblib" in launcher.lower() and cfg.collector.kind != "single":
+        # joblib's loky workers cannot host the collector's own worker processes (their pipes break)
+        print(f"train: collector.kind={cfg.collector.kind} cannot run inside a joblib sweep job; using 'single' "
+              "(use hydra/launcher=submitit_local to keep multi-process collection)", file=sys.stderr)
+        cfg.collector.kind = "single"
     try:
         summary = Trainer(cfg, run_dir).run()
     except CheckpointError as e:
