@@ -38,7 +38,27 @@ class RecordConfig:
 
 
 @dataclass
-class TrainConfig:
+class TaskConfig:
+    """The groups both apps share: what is simulated, how it is planned, and how the env scores it."""
+
+    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
+    sim: SimConfig = field(default_factory=SimConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    env: EnvConfig = field(default_factory=EnvConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    weights: WeightsConfig = field(default_factory=WeightsConfig)
+    record: RecordConfig = field(default_factory=RecordConfig)
+
+    def validate_task(self) -> None:
+        """Range checks of the shared groups; raises ValueError with one line naming the field."""
+        self.sim.validate()
+        self.planner.validate()
+        self.weights.validate()
+        self.env.validate(self.sim.dt, self.planner.rate_hz)
+
+
+@dataclass
+class TrainConfig(TaskConfig):
     name: str = "train"
     seed: int = 0
     device: str = "cpu"
@@ -47,17 +67,10 @@ class TrainConfig:
     threads: int = 1
     checkpoint_every_frames: int = 20_000
     resume: str | None = None  # a previous run folder to continue from
-    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
-    sim: SimConfig = field(default_factory=SimConfig)
-    planner: PlannerConfig = field(default_factory=PlannerConfig)
-    env: EnvConfig = field(default_factory=EnvConfig)
-    reward: RewardConfig = field(default_factory=RewardConfig)
-    weights: WeightsConfig = field(default_factory=WeightsConfig)
     agent: SACConfig = field(default_factory=SACConfig)
     collector: CollectorConfig = field(default_factory=CollectorConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)
     evaluation: EvalConfig = field(default_factory=EvalConfig)
-    record: RecordConfig = field(default_factory=RecordConfig)
 
 
 def register() -> None:
@@ -67,10 +80,7 @@ def register() -> None:
 
 def validate_train(cfg: TrainConfig) -> None:
     """Range checks of every group; raises ValueError with one line naming the field."""
-    cfg.sim.validate()
-    cfg.planner.validate()
-    cfg.weights.validate()
-    cfg.env.validate(cfg.sim.dt, cfg.planner.rate_hz)
+    cfg.validate_task()
     cfg.agent.validate()
     cfg.collector.validate()
     cfg.logger.validate()

@@ -23,23 +23,21 @@ from tensordict import TensorDictBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from sfw_rl.checkpoint import CheckpointError
-from sfw_rl.config import RecordConfig
-from sfw_rl.envs.config import EnvConfig, RewardConfig, WeightsConfig
+from sfw_rl.config import TaskConfig
+from sfw_rl.envs.config import WeightsConfig
 from sfw_rl.envs.rollout import EpisodeBatch, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
-from sfw_rl.metrics import METRIC_KEYS, Trajectories, compute_metrics
-from sfw_rl.planner.config import PlannerConfig
+from sfw_rl.metrics import Trajectories, compute_metrics
 from sfw_rl.policy_io import load_policy
 from sfw_rl.report import write_report
-from sfw_rl.sim.config import SimConfig
 from sfw_rl.sim.world import Scenario, World
-from sfw_rl.worlds.generator import ScenarioConfig, resolve_scenarios
+from sfw_rl.worlds.generator import resolve_scenarios
 
 METHODS = ("planner", "dwa", "sfw", "sfw_sac", "static_best")
 
 
 @dataclass
-class EvaluateConfig:
+class EvaluateConfig(TaskConfig):
     name: str = "evaluate"
     seed: int = 0
     device: str = "cpu"
@@ -47,18 +45,11 @@ class EvaluateConfig:
     methods: list[str] = field(default_factory=lambda: ["planner"])
     checkpoint: str | None = None  # a training run folder or checkpoint file, for sfw_sac
     runs: int = 1
-    static_best: list[float] = field(default_factory=lambda: [1.0, 0.6, 0.8, 2.0, 2.0])
+    static_best: list[float] = field(default_factory=lambda: [1.0, 0.6, 0.8, 2.0, 1.0])  # see conf/evaluate.yaml
     n_boot: int = 1000
     plots: bool = True
     suite_name: str = "custom"  # set by the suite group (e.g. suite=paper)
     plot_episodes: list[str] = field(default_factory=list)  # empty = the first four
-    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
-    sim: SimConfig = field(default_factory=SimConfig)
-    planner: PlannerConfig = field(default_factory=PlannerConfig)
-    env: EnvConfig = field(default_factory=EnvConfig)
-    reward: RewardConfig = field(default_factory=RewardConfig)
-    weights: WeightsConfig = field(default_factory=WeightsConfig)
-    record: RecordConfig = field(default_factory=RecordConfig)
 
     def validate(self) -> None:
         unknown = [m for m in self.methods if m not in METHODS]
@@ -70,9 +61,7 @@ class EvaluateConfig:
             raise ValueError(f"runs: must be >= 1, got {self.runs}")
         if len(self.static_best) != 5 or any(w < 0 for w in self.static_best):
             raise ValueError(f"static_best: expected 5 weights >= 0, got {list(self.static_best)}")
-        self.sim.validate()
-        self.planner.validate()
-        self.env.validate(self.sim.dt, self.planner.rate_hz)
+        self.validate_task()
 
 
 ConfigStore.instance().store(name="evaluate_schema", node=EvaluateConfig)
@@ -179,8 +168,6 @@ def main(dcfg: DictConfig) -> None:
         print(f"evaluate: {e}", file=sys.stderr)
         sys.exit(2)
 
-
-__all__ = ["METRIC_KEYS", "EvaluateConfig", "main"]
 
 if __name__ == "__main__":
     main()
