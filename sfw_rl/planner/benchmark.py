@@ -61,11 +61,18 @@ def random_inputs(wt: WorldTensors, batch: int, people: int, cfg: PlannerConfig,
 
     count = torch.randint(min_people, people + 1, (batch,), generator=g)
     mask = torch.arange(people).unsqueeze(0) < count.unsqueeze(1)
-    r = 0.8 + 4.2 * rand(batch, people)
-    a = rand(batch, people) * 2 * math.pi
-    ppos = xy.unsqueeze(1) + r.unsqueeze(-1) * torch.stack((torch.cos(a), torch.sin(a)), -1)
-    free = (wt.distance_at(ppos.to(dev, wt.distance.dtype)) > cfg.people_radius * 0.6).cpu()
-    mask = mask & free & wt.inside_bounds(ppos)
+    # each person at the first of ``tries`` random spots 0.8-5 m away that is free and on the map, so the
+    # rows really hold ``count`` perceived people (a slot with no free spot stays empty)
+    tries = 16
+    r = 0.8 + 4.2 * rand(batch, people, tries)
+    a = rand(batch, people, tries) * 2 * math.pi
+    spots = xy.view(batch, 1, 1, 2) + r.unsqueeze(-1) * torch.stack((torch.cos(a), torch.sin(a)), -1)
+    free = (wt.distance_at(spots.to(dev, wt.distance.dtype)) > cfg.people_radius * 0.6).cpu()
+    free = free & wt.inside_bounds(spots)
+    first = torch.where(free, torch.arange(tries), torch.full_like(free, tries, dtype=torch.long)).amin(-1)
+    ppos = spots.gather(2, first.clamp(max=tries - 1).view(batch, people, 1, 1).expand(batch, people, 1, 2))
+    ppos = ppos.squeeze(2)
+    mask = mask & (first < tries)
     speed = 0.6 * rand(batch, people)
     head = rand(batch, people) * 2 * math.pi
     pvel = speed.unsqueeze(-1) * torch.stack((torch.cos(head), torch.sin(head)), -1)

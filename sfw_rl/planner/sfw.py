@@ -19,7 +19,16 @@ import torch
 from torch import Tensor
 
 from sfw_rl.sim.maps import WorldTensors
-from sfw_rl.sim.sfm import SFMParams, goal_force, robot_interaction, social_force_pairs, wrap_angle
+from sfw_rl.sim.sfm import (
+    SFMParams,
+    goal_force_xy,
+    mutual_social_force,
+    obstacle_force_xy,
+    social_force_from_geometry,
+    social_geometry,
+    upper_pairs,
+    wrap_angle,
+)
 
 from .config import WEIGHT_NAMES, inscribed_radius, rollout_steps, validate_planner_config
 from .perception import PlannerInput
@@ -145,7 +154,9 @@ class SFWPlanner:
         self.grid_shape = tuple(distance.shape)
         self.cost_grid = costmap_from_distance(distance, inscribed_radius(cfg), float(cfg.inflation_radius),
                                                float(cfg.cost_scaling)).reshape(-1)
+        self._pair_cache: dict[int, tuple[Tensor, Tensor, Tensor]] = {}
         self._step = torch.compile(self._step_impl, dynamic=True) if cfg.compile else self._step_impl
+        self._cheap = torch.compile(self._cheap_step_impl, dynamic=True) if cfg.compile else self._cheap_step_impl
 
     @property
     def num_candidates(self) -> int:
@@ -160,73 +171,95 @@ class SFWPlanner:
 
     def cell_cost(self, xy: Tensor) -> Tensor:
         """Normalised costmap cost at points [...,2] (nearest cell); inf when lethal or off the map."""
+        return self.cell_cost_xy(xy[..., 0], xy[..., 1])
+
+    def cell_cost_xy(self, x: Tensor, y: Tensor) -> Tensor:
+        """:meth:`cell_cost` at points (x, y) [...]."""
         h, w = self.grid_shape
-        col = torch.floor((xy[..., 0] - self.origin[0]) / self.resolution).long()
-        row = torch.floor((xy[..., 1] - self.origin[1]) / self.resolution).long()
+        col = torch.floor((x - self.origin[0]) / self.resolution).long()
+        row = torch.floor((y - self.origin[1]) / self.resolution).long()
         x0, y0, x1, y1 = self.bounds
-        inside = (row >= 0) & (row < h) & (col >= 0) & (col < w) & (xy[..., 0] >= x0) & (xy[..., 0] <= x1) \
-            & (xy[..., 1] >= y0) & (xy[..., 1] <= y1)
+        inside = (row >= 0) & (row < h) & (col >= 0) & (col < w) & (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
         cost = self.cost_grid[row.clamp(0, h - 1) * w + col.clamp(0, w - 1)]
         return torch.where(inside, cost, torch.full_like(cost, math.inf))
 
-    def people_step(self, pos: Tensor, vel: Tensor, goal: Tensor, mask: Tensor, robot_pos: Tensor,
-                    robot_vel: Tensor) -> tuple[Tensor, Tensor]:
-        """Advance predicted people [...,P,2] one rollout step under the SFM: naive goal, the other
-        perceived people and the robot as an agent (world-frame velocity; forces from the state at the
-        start of the step). ``mask`` [...,P]; robot [...,2]. Unperceived slots keep zero velocity."""
-        p = self.people_sfm
-        speed = torch.full(pos.shape[:-1], float(self.cfg.people_velocity), device=pos.device,
-                           dtype=pos.dtype)
-        force = goal_force(pos, vel, goal, speed, p)
-        src_pos = torch.cat((pos, robot_pos.unsqueeze(-2).expand(*pos.shape[:-2], 1, 2)), -2)
-        src_vel = torch.cat((vel, robot_vel.unsqueeze(-2).expand(*vel.shape[:-2], 1, 2)), -2)
-        pair = social_force_pairs(pos, vel, src_pos, src_vel, p)  # [...,P,P+1,2]
-        n = pos.shape[-2]
-        not_self = ~torch.eye(n, n + 1, dtype=torch.bool, device=pos.device)
-        src_mask = torch.cat((mask, torch.ones_like(mask[..., :1])), -1)
-        pair_mask = mask.unsqueeze(-1) & src_mask.unsqueeze(-2) & not_self
-        force = force + torch.where(pair_mask.unsqueeze(-1), pair, torch.zeros_like(pair)).sum(-2)
-        vel = vel + force * self.dt
-        norm = torch.linalg.vector_norm(vel, dim=-1, keepdim=True)
-        vel = vel * (float(self.cfg.people_velocity) / norm.clamp(min=1e-12)).clamp(max=1.0)
-        vel = torch.where(mask.unsqueeze(-1), vel, torch.zeros_like(vel))
-        return pos + vel * self.dt, vel
+    def people_step(self, px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, gx: Tensor, gy: Tensor, mask: Tensor,
+                    rfx: Tensor, rfy: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        """Advance predicted people (per axis, [...,P]) one rollout step under the SFM: naive goal (gx, gy),
+        the other perceived people (each pair once) and the force (rfx, rfy) of the robot as an agent,
+        all from the state at the start of the step. Unperceived slots keep zero velocity."""
+        p, v0 = self.people_sfm, float(self.cfg.people_velocity)
+        fx, fy = goal_force_xy(px, py, vx, vy, gx, gy, v0, p)
+        mx, my = mutual_social_force(px, py, vx, vy, mask, p, self._pairs(px.shape[-1], px.device))
+        vx = vx + (fx + mx + rfx) * self.dt
+        vy = vy + (fy + my + rfy) * self.dt
+        scale = (v0 / torch.sqrt(vx * vx + vy * vy).clamp(min=1e-12)).clamp(max=1.0)
+        zero = torch.zeros_like(vx)
+        vx, vy = torch.where(mask, vx * scale, zero), torch.where(mask, vy * scale, zero)
+        return px + vx * self.dt, py + vy * self.dt, vx, vy
+
+    def _pairs(self, n: int, device: torch.device) -> tuple[Tensor, Tensor, Tensor]:
+        if n not in self._pair_cache:
+            self._pair_cache[n] = upper_pairs(n, device)
+        return self._pair_cache[n]
+
+    def robot_people_forces(self, x: Tensor, y: Tensor, rvx: Tensor, rvy: Tensor, px: Tensor, py: Tensor,
+                            vx: Tensor, vy: Tensor, mask: Tensor, work_too: bool
+                            ) -> tuple[Tensor, Tensor, Tensor | None, Tensor | None]:
+        """Force of the robot (x, y) [...] with world velocity (rvx, rvy) on each person [...,P], masked.
+
+        One geometry serves both epsilons: the side-preferring force (people's prediction; the robot
+        feels its negation) and, with ``work_too``, the force the social work counts (``work_people_epsilon``).
+        """
+        geometry = social_geometry(x.unsqueeze(-1) - px, y.unsqueeze(-1) - py, vx - rvx.unsqueeze(-1),
+                                   vy - rvy.unsqueeze(-1), self.sfm)
+        zero = torch.zeros_like(geometry[0])
+        fx, fy = social_force_from_geometry(geometry, self.sfm, self.sfm.epsilon)
+        fx, fy = torch.where(mask, fx, zero), torch.where(mask, fy, zero)
+        if not work_too:
+            return fx, fy, None, None
+        eps0 = self.sfm.work_people_epsilon
+        wx, wy = (fx, fy) if eps0 == self.sfm.epsilon else social_force_from_geometry(geometry, self.sfm, eps0)
+        return fx, fy, torch.where(mask, wx, zero), torch.where(mask, wy, zero)
 
     def _step_impl(self, x: Tensor, y: Tensor, th: Tensor, v: Tensor, w: Tensor, vc: Tensor, wc: Tensor,
-                   pp: Tensor, pv: Tensor, goal: Tensor, mask: Tensor, radius: Tensor, pts: Tensor,
-                   pts_mask: Tensor, predict: bool, social: bool) -> tuple[Tensor, ...]:
-        """One rollout step of every candidate [B,K]: move the people (``predict``: per-candidate, from
-        the robot's state at the start of the step), ramp the velocity toward the sample under the
-        acceleration limits, integrate the unicycle, then score the new state.
+                   px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, rfx: Tensor, rfy: Tensor, gx: Tensor,
+                   gy: Tensor, mask: Tensor, radius: Tensor, ptx: Tensor, pty: Tensor, pts_mask: Tensor,
+                   predict: bool, social: bool) -> tuple[Tensor, ...]:
+        """One rollout step of every candidate [B,K]: move the people (``predict``: per candidate, under
+        the robot's force ``rf`` from the start of the step), ramp the velocity toward the sample under
+        the acceleration limits, integrate the unicycle, then score the new state.
 
-        Returns the new (x, y, th, v, w, people pos, people vel) and the step's normalised costmap cost,
+        Returns the new robot state (x, y, th, v, w), people state (px, py, vx, vy), the robot's force on
+        the people at the new state (the next step's ``rf``), and the step's normalised costmap cost,
         validity (on the map, not lethal, no person hit) and social work, each [B,K].
         """
         cfg, dt = self.cfg, self.dt
+        rr = float(cfg.robot_radius)
         av, aw = float(cfg.max_trans_acc) * dt, float(cfg.max_rot_acc) * dt
-        if predict:  # people react to the robot's state at the start of the step
-            robot_pos = torch.stack((x, y), -1)
-            robot_vel = torch.stack((v * torch.cos(th), v * torch.sin(th)), -1)
-            pp, pv = self.people_step(pp, pv, goal, mask, robot_pos, robot_vel)
+        if predict:
+            px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy)
         v = v + (vc - v).clamp(-av, av)
         w = w + (wc - w).clamp(-aw, aw)
         mid = th + 0.5 * w * dt  # midpoint unicycle, as the simulator integrates
         x = x + v * torch.cos(mid) * dt
         y = y + v * torch.sin(mid) * dt
         th = wrap_angle(th + w * dt)
-        robot = torch.stack((x, y), -1)
-        cost = self.cell_cost(robot)
+        cost = self.cell_cost_xy(x, y)
         ok = torch.isfinite(cost)
-        gap = torch.linalg.vector_norm(robot.unsqueeze(-2) - pp, dim=-1) - (float(cfg.robot_radius) + radius)
-        ok = ok & ~((gap <= 0) & mask).any(-1)
-        if social:
-            vel_world = torch.stack((v * torch.cos(th), v * torch.sin(th)), -1)
-            _, _, _, work = robot_interaction(robot, vel_world, float(cfg.robot_radius), pp, pv, mask, pts,
-                                              pts_mask, self.sfm)
-        else:
-            work = torch.zeros_like(x)
-        work = work.expand_as(x)
-        return x, y, th, v, w, pp, pv, cost, ok, work
+        gx_, gy_ = x.unsqueeze(-1) - px, y.unsqueeze(-1) - py
+        hit = (gx_ * gx_ + gy_ * gy_ <= (rr + radius) ** 2) & mask
+        ok = ok & ~hit.any(-1)
+        work = torch.zeros_like(x)
+        if predict or social:
+            rvx, rvy = v * torch.cos(th), v * torch.sin(th)
+            rfx, rfy, wx, wy = self.robot_people_forces(x, y, rvx, rvy, px, py, vx, vy, mask, social)
+            if social:
+                sx, sy = -rfx.sum(-1), -rfy.sum(-1)  # on the robot: the negation, summed over people
+                ox, oy = obstacle_force_xy(x, y, rr, ptx, pty, pts_mask, self.sfm)
+                work = (torch.sqrt(sx * sx + sy * sy) + torch.sqrt(ox * ox + oy * oy)
+                        + torch.sqrt(wx * wx + wy * wy).sum(-1))
+        return x, y, th, v, w, px, py, vx, vy, rfx, rfy, cost, ok, work
 
     def approach_command(self, inp: PlannerInput) -> Tensor:
         """The reference's approach trajectory [B,2] near the goal: speed falls from v_max to v_min with
@@ -259,28 +292,32 @@ class SFWPlanner:
         # contiguous copies: every step then sees the same layouts (one compiled graph, not two)
         x, y, th = (inp.pose[:, i:i + 1].expand(shape).contiguous() for i in range(3))
         v, w = (inp.vel[:, i:i + 1].expand(shape).contiguous() for i in range(2))
-        vc, wc = cands[..., 0], cands[..., 1]
-        mask = inp.people_mask.unsqueeze(1)  # [B,1,P]
+        vc, wc = cands[..., 0].contiguous(), cands[..., 1].contiguous()
+        # people and laser points per axis, [B,1,P] / [B,1,R]: shared by the candidates until they diverge
+        mask = inp.people_mask.unsqueeze(1)
         radius = inp.people_radius.unsqueeze(1)
-        goal = (inp.people_pos + float(cfg.naive_goal_time) * inp.people_vel).unsqueeze(1)  # naive goals
-        pp = inp.people_pos.unsqueeze(1)
-        pv = inp.people_vel.unsqueeze(1)
-        if exact:
-            pp = pp.expand(b, k, *pp.shape[2:]).contiguous()
-            pv = pv.expand(b, k, *pv.shape[2:]).contiguous()
-        else:  # cheap: one prediction per row, the robot keeping its current velocity
-            seq = self._cheap_prediction(inp, goal, mask)
-        pts = inp.laser_points.unsqueeze(1)  # [B,1,R,2]
+        px, py = (inp.people_pos[..., i].unsqueeze(1) for i in range(2))
+        vx, vy = (inp.people_vel[..., i].unsqueeze(1) for i in range(2))
+        t_goal = float(cfg.naive_goal_time)
+        gx, gy = px + t_goal * vx, py + t_goal * vy  # naive goals
+        ptx, pty = (inp.laser_points[..., i].unsqueeze(1) for i in range(2))
         pts_mask = inp.laser_mask.unsqueeze(1)
+        # the robot's force on the people at the start (every candidate starts from the same state)
+        x0, y0, th0, v0 = x[:, :1], y[:, :1], th[:, :1], v[:, :1]
+        rfx, rfy, _, _ = self.robot_people_forces(x0, y0, v0 * torch.cos(th0), v0 * torch.sin(th0), px, py, vx, vy,
+                                                  mask, False)
+        if not exact:  # cheap: one prediction per row, the robot keeping its current velocity
+            seq = self._cheap_prediction(inp, px, py, vx, vy, gx, gy, mask, rfx, rfy)
         valid = torch.ones(shape, dtype=torch.bool, device=dev)
         cost_sum = torch.zeros(shape, device=dev, dtype=dt_)
         work_sum = torch.zeros(shape, device=dev, dtype=dt_)
         xy = []
         for step in range(self.steps):
             if not exact:
-                pp, pv = seq[step]
-            x, y, th, v, w, pp, pv, cost, ok, work = self._step(x, y, th, v, w, vc, wc, pp, pv, goal, mask,
-                                                                 radius, pts, pts_mask, exact, social)
+                px, py, vx, vy = seq[step]
+            x, y, th, v, w, px, py, vx, vy, rfx, rfy, cost, ok, work = self._step(
+                x, y, th, v, w, vc, wc, px, py, vx, vy, rfx, rfy, gx, gy, mask, radius, ptx, pty, pts_mask,
+                exact, social)
             valid = valid & ok
             cost_sum = cost_sum + torch.where(ok, cost, torch.zeros_like(cost))
             work_sum = work_sum + work
@@ -297,22 +334,31 @@ class SFWPlanner:
             out["xy"] = torch.stack(xy, 2)
         return out
 
-    def _cheap_prediction(self, inp: PlannerInput, goal: Tensor, mask: Tensor) -> list[tuple[Tensor, Tensor]]:
-        """People positions after each step [B,1,P,2], predicted once per row against a robot that keeps
-        its current (v, w): shared by all candidates, so the SFM runs B*P*P times per step, not B*C*P*P."""
-        pp, pv = inp.people_pos.unsqueeze(1), inp.people_vel.unsqueeze(1)
+    def _cheap_prediction(self, inp: PlannerInput, px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, gx: Tensor,
+                          gy: Tensor, mask: Tensor, rfx: Tensor, rfy: Tensor) -> list[tuple[Tensor, ...]]:
+        """People states (px, py, vx, vy) [B,1,P] after each step, predicted once per row against a robot
+        that keeps its current (v, w): shared by all candidates, so the SFM runs per row, not per candidate.
+        ``rf`` is the robot's force on the people at the start."""
         x, y, th = inp.pose[:, 0:1], inp.pose[:, 1:2], inp.pose[:, 2:3]
         v, w = inp.vel[:, 0:1], inp.vel[:, 1:2]
         seq = []
         for _ in range(self.steps):
-            robot_pos = torch.stack((x, y), -1)
-            robot_vel = torch.stack((v * torch.cos(th), v * torch.sin(th)), -1)
-            pp, pv = self.people_step(pp, pv, goal, mask, robot_pos, robot_vel)
-            mid = th + 0.5 * w * self.dt
-            x, y = x + v * torch.cos(mid) * self.dt, y + v * torch.sin(mid) * self.dt
-            th = wrap_angle(th + w * self.dt)
-            seq.append((pp, pv))
+            x, y, th, px, py, vx, vy, rfx, rfy = self._cheap(x, y, th, v, w, px, py, vx, vy, gx, gy, mask, rfx, rfy)
+            seq.append((px, py, vx, vy))
         return seq
+
+    def _cheap_step_impl(self, x: Tensor, y: Tensor, th: Tensor, v: Tensor, w: Tensor, px: Tensor, py: Tensor,
+                         vx: Tensor, vy: Tensor, gx: Tensor, gy: Tensor, mask: Tensor, rfx: Tensor, rfy: Tensor
+                         ) -> tuple[Tensor, ...]:
+        """One step of the cheap prediction: people under the robot's force, then the robot at constant
+        (v, w), then the robot's force on the people at the new state."""
+        px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy)
+        mid = th + 0.5 * w * self.dt
+        x, y = x + v * torch.cos(mid) * self.dt, y + v * torch.sin(mid) * self.dt
+        th = wrap_angle(th + w * self.dt)
+        rfx, rfy, _, _ = self.robot_people_forces(x, y, v * torch.cos(th), v * torch.sin(th), px, py, vx, vy, mask,
+                                                  False)
+        return x, y, th, px, py, vx, vy, rfx, rfy
 
     # ------------------------------------------------------------------ decision
 

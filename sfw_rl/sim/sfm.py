@@ -55,14 +55,54 @@ def wrap_angle(a: Tensor) -> Tensor:
     return torch.remainder(a + math.pi, 2 * math.pi) - math.pi
 
 
+def goal_force_xy(px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, gx: Tensor, gy: Tensor,
+                  desired_speed: Tensor | float, p: SFMParams) -> tuple[Tensor, Tensor]:
+    """Force (fx, fy) toward the goal (gx, gy), per axis; inside ``goal_radius`` it only damps."""
+    dx, dy = gx - px, gy - py
+    dist = torch.sqrt(dx * dx + dy * dy + _TINY * _TINY)
+    k = p.goal_weight / p.relaxation_time
+    scale = desired_speed / dist
+    outside = dist > p.goal_radius
+    fx = torch.where(outside, k * (scale * dx - vx), -vx / p.relaxation_time)
+    fy = torch.where(outside, k * (scale * dy - vy), -vy / p.relaxation_time)
+    return fx, fy
+
+
 def goal_force(pos: Tensor, vel: Tensor, goal: Tensor, desired_speed: Tensor, p: SFMParams) -> Tensor:
     """Force toward ``goal`` [...,2]; inside ``goal_radius`` it only damps the velocity."""
-    diff = goal - pos
-    dist = _norm(diff, keepdim=True)
-    v0 = desired_speed.unsqueeze(-1)
-    toward = p.goal_weight * (v0 * diff / dist - vel) / p.relaxation_time
-    brake = -vel / p.relaxation_time
-    return torch.where(dist > p.goal_radius, toward, brake)
+    fx, fy = goal_force_xy(pos[..., 0], pos[..., 1], vel[..., 0], vel[..., 1], goal[..., 0], goal[..., 1],
+                           desired_speed, p)
+    return torch.stack((fx, fy), -1)
+
+
+def social_geometry(dx: Tensor, dy: Tensor, dvx: Tensor, dvy: Tensor, p: SFMParams) -> tuple[Tensor, ...]:
+    """The epsilon-free part of the Moussaid force on an agent from a source, per axis.
+
+    ``(dx, dy)`` = source position - agent position, ``(dvx, dvy)`` = agent velocity - source velocity.
+    Returns ``(base, b, theta, tx, ty)``: ``-d / B``, the interaction range ``B = gamma |D|``, the angle from
+    the interaction direction ``t`` to the source direction ``e`` (one atan2 of cross and dot), and ``t``.
+    Split from :func:`social_force_from_geometry` so one geometry serves several epsilons, and so both
+    members of a pair can share it: swapping agent and source negates every input, which leaves ``d``,
+    ``B`` and ``theta`` unchanged and negates ``t``, so the force is exactly antisymmetric.
+    """
+    d = torch.sqrt(dx * dx + dy * dy + _TINY * _TINY)
+    ex, ey = dx / d, dy / d
+    Dx, Dy = p.lambda_ * dvx + ex, p.lambda_ * dvy + ey
+    D_norm = torch.sqrt(Dx * Dx + Dy * Dy + _TINY * _TINY)
+    tx, ty = Dx / D_norm, Dy / D_norm
+    b = p.gamma * D_norm
+    theta = torch.atan2(tx * ey - ty * ex, tx * ex + ty * ey)
+    return -d / b, b, theta, tx, ty
+
+
+def social_force_from_geometry(geometry: tuple[Tensor, ...], p: SFMParams, epsilon: float) -> tuple[Tensor, Tensor]:
+    """Force (fx, fy) on the agent of :func:`social_geometry` with side preference ``epsilon``."""
+    base, b, theta, tx, ty = geometry
+    theta = wrap_angle(theta + epsilon * b) if epsilon else theta
+    f_v = -torch.exp(base - (p.n_prime * b * theta) ** 2)
+    f_t = -torch.sign(theta) * torch.exp(base - (p.n * b * theta) ** 2)
+    a = p.social_weight
+    return a * (f_v * tx - f_t * ty), a * (f_v * ty + f_t * tx)
 
 
 def social_force_pairs(
@@ -80,20 +120,76 @@ def social_force_pairs(
     """
     eps = p.epsilon if epsilon is None else epsilon
     diff = src_pos.unsqueeze(-3) - pos.unsqueeze(-2)  # r_i - r_p  [...,N,M,2]
-    d = _norm(diff)
-    e = diff / d.unsqueeze(-1)
-    D = p.lambda_ * (vel.unsqueeze(-2) - src_vel.unsqueeze(-3)) + e
-    D_norm = _norm(D)
-    t = D / D_norm.unsqueeze(-1)
-    B = p.gamma * D_norm
-    # angle(e) - angle(t), wrapped, with one atan2: atan2(cross(t, e), dot(t, e))
-    theta = torch.atan2(t[..., 0] * e[..., 1] - t[..., 1] * e[..., 0], (t * e).sum(-1))
-    theta = wrap_angle(theta + eps * B)
-    base = -d / B
-    f_v = -torch.exp(base - (p.n_prime * B * theta) ** 2)
-    f_t = -torch.sign(theta) * torch.exp(base - (p.n * B * theta) ** 2)
-    normal = torch.stack((-t[..., 1], t[..., 0]), dim=-1)
-    return p.social_weight * (f_v.unsqueeze(-1) * t + f_t.unsqueeze(-1) * normal)
+    dvel = vel.unsqueeze(-2) - src_vel.unsqueeze(-3)
+    geometry = social_geometry(diff[..., 0], diff[..., 1], dvel[..., 0], dvel[..., 1], p)
+    fx, fy = social_force_from_geometry(geometry, p, eps)
+    return torch.stack((fx, fy), -1)
+
+
+def upper_pairs(n: int, device: torch.device | str = "cpu") -> tuple[Tensor, Tensor, Tensor]:
+    """Index pairs ``i < j`` of ``n`` agents and the [Q,n] incidence matrix (+1 at i, -1 at j) that adds
+    each pair's force to ``i`` and subtracts it from ``j`` (Newton's third law of this model)."""
+    i, j = torch.triu_indices(n, n, offset=1, device=device)
+    incidence = torch.zeros(i.numel(), n, device=device)
+    q = torch.arange(i.numel(), device=device)
+    incidence[q, i] = 1.0
+    incidence[q, j] = -1.0
+    return i, j, incidence
+
+
+def mutual_social_force(px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, mask: Tensor, p: SFMParams,
+                        pairs: tuple[Tensor, Tensor, Tensor] | None = None) -> tuple[Tensor, Tensor]:
+    """Sum of the social forces (fx, fy) [...,N] on each agent from the other valid agents (``mask``).
+
+    Each unordered pair is evaluated once (the force is antisymmetric, see :func:`social_geometry`):
+    N(N-1)/2 evaluations instead of N^2, accumulated with one small matmul.
+    """
+    n = px.shape[-1]
+    if n < 2:
+        return torch.zeros_like(px), torch.zeros_like(py)
+    i, j, incidence = pairs if pairs is not None else upper_pairs(n, px.device)
+    def pick(t: Tensor, idx: Tensor) -> Tensor:
+        return torch.index_select(t, -1, idx)
+
+    geometry = social_geometry(pick(px, j) - pick(px, i), pick(py, j) - pick(py, i),
+                               pick(vx, i) - pick(vx, j), pick(vy, i) - pick(vy, j), p)
+    fx, fy = social_force_from_geometry(geometry, p, p.epsilon)
+    both = pick(mask, i) & pick(mask, j)
+    zero = torch.zeros_like(fx)
+    fx, fy = torch.where(both, fx, zero), torch.where(both, fy, zero)
+    inc = incidence.to(px.dtype)
+    return fx @ inc, fy @ inc
+
+
+def obstacle_force_xy(x: Tensor, y: Tensor, radius: Tensor | float, ptx: Tensor, pty: Tensor,
+                      mask: Tensor | None, p: SFMParams, mode: str | None = None) -> tuple[Tensor, Tensor]:
+    """Repulsion (fx, fy) [...] of agents at (x, y) [...] from obstacle points (ptx, pty) [...,K], valid
+    where ``mask`` [...,K]; the per-axis form keeps the [...,K] temporaries to a handful.
+
+    ``mode``: ``sum`` (current lightsfm), ``mean`` (older lightsfm, what the paper's planner used) or
+    ``nearest`` (only the closest point).
+    """
+    mode = p.obstacle_mode if mode is None else mode
+    dx = x.unsqueeze(-1) - ptx
+    dy = y.unsqueeze(-1) - pty
+    dist = torch.sqrt(dx * dx + dy * dy + _TINY * _TINY)
+    r = radius.unsqueeze(-1) if isinstance(radius, Tensor) else radius
+    if mode == "nearest":
+        far = torch.full_like(dist, float("inf"))
+        nearest = (dist if mask is None else torch.where(mask, dist, far)).argmin(-1, keepdim=True)
+        pick = torch.arange(dist.shape[-1], device=dist.device) == nearest
+        mask = pick if mask is None else mask & pick
+    coef = p.obstacle_weight * torch.exp((r - dist) / p.obstacle_sigma) / dist
+    if mask is not None:
+        coef = torch.where(mask, coef, torch.zeros_like(coef))
+    fx, fy = (coef * dx).sum(-1), (coef * dy).sum(-1)
+    if mode == "mean":
+        if mask is None:
+            count = float(dist.shape[-1])
+        else:
+            count = mask.sum(-1).clamp(min=1).to(fx.dtype)
+        fx, fy = fx / count, fy / count
+    return fx, fy
 
 
 def obstacle_force(
@@ -104,31 +200,9 @@ def obstacle_force(
     p: SFMParams,
     mode: str | None = None,
 ) -> Tensor:
-    """Repulsion of agents ``pos`` [...,2] from obstacle points [...,K,2] (valid where ``mask`` [...,K]).
-
-    ``mode``: ``sum`` (current lightsfm), ``mean`` (older lightsfm, what the paper's planner used) or
-    ``nearest`` (only the closest point).
-    """
-    mode = p.obstacle_mode if mode is None else mode
-    # per-axis differences [...,K] and one reduction over the last axis: no [...,K,2] temporaries
-    dx = pos[..., 0:1] - points[..., 0]
-    dy = pos[..., 1:2] - points[..., 1]
-    dist = torch.sqrt(dx * dx + dy * dy + _TINY * _TINY)
-    r = radius.unsqueeze(-1) if isinstance(radius, Tensor) else radius
-    mag = p.obstacle_weight * torch.exp(-(dist - r) / p.obstacle_sigma)
-    if mode == "nearest":
-        far = torch.full_like(dist, float("inf"))
-        nearest = (dist if mask is None else torch.where(mask, dist, far)).argmin(-1, keepdim=True)
-        pick = torch.arange(dist.shape[-1], device=pos.device) == nearest
-        mask = pick if mask is None else mask & pick
-    if mask is not None:
-        mag = torch.where(mask, mag, torch.zeros_like(mag))
-    coef = mag / dist
-    total = torch.stack(((coef * dx).sum(-1), (coef * dy).sum(-1)), -1)
-    if mode == "mean":
-        count = dist.shape[-1] if mask is None else mask.sum(-1, keepdim=True).clamp(min=1)
-        total = total / (count if isinstance(count, int) else count.to(total.dtype))
-    return total
+    """:func:`obstacle_force_xy` for stacked positions ``pos`` [...,2] and points [...,K,2] -> [...,2]."""
+    fx, fy = obstacle_force_xy(pos[..., 0], pos[..., 1], radius, points[..., 0], points[..., 1], mask, p, mode)
+    return torch.stack((fx, fy), -1)
 
 
 def social_work(robot_social: Tensor, robot_obstacle: Tensor, people_from_robot: Tensor,
