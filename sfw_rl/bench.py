@@ -75,20 +75,58 @@ def bench_sim(device: str = "cpu", batch_sizes=(1, 64, 1024), people=(8,), min_t
     return rows
 
 
-def bench_planner(device: str = "cpu", batch_sizes=(1, 64, 256, 1024), people=(0, 4, 8, 16)) -> list[dict]:
-    """Planner decisions/s against batch size and people count, and the scalar reference's rate."""
-    from sfw_rl.planner import benchmark as planner_benchmark
-    from sfw_rl.planner.config import PlannerConfig
+PLANNER_MODES = (("exact", False), ("exact", True), ("cheap", False), ("cheap", True))
 
+
+def bench_planner(device: str = "cpu", batch_sizes=(1, 64, 256, 1024, 4096), people=(0, 4, 8, 16),
+                  modes=PLANNER_MODES, min_time: float = 1.0) -> list[dict]:
+    """Planner decisions/s against batch size and people count for each (prediction, compile) mode, the
+    scalar reference's rate for the same mode and people count, and their ratio.
+
+    One planner per mode, so a compiled mode compiles once (its graph has dynamic sizes); the first
+    call of each (B, people) is a warm-up and not timed. Inputs: :func:`random_inputs` states of the
+    default world with exactly ``people`` perceived pedestrians where they fit.
+    """
+    from sfw_rl.planner.benchmark import _time, random_inputs
+    from sfw_rl.planner.config import PlannerConfig
+    from sfw_rl.planner.reference import ScalarPlanner, scalar_states
+    from sfw_rl.planner.sfw import SFWPlanner
+    from sfw_rl.sim.maps import build_world_tensors
+
+    sync = torch.cuda.synchronize if device.startswith("cuda") else (lambda: None)
+    wt = build_world_tensors(load_world("default"), device)
+    wt_host = build_world_tensors(load_world("default"), "cpu")
+    reference: dict[tuple[str, int], float] = {}
     rows = []
-    for pred in ("exact", "cheap"):
+    for pred, compiled in modes:
+        cfg = PlannerConfig(prediction=pred, compile=compiled, device=device)
+        planner = SFWPlanner(cfg, wt)
         for p in people:
-            res = planner_benchmark.run(batch_sizes=batch_sizes, people=p, repeats=2, threads=None,
-                                        cfg=PlannerConfig(prediction=pred), device=device,
-                                        reference_decisions=2 if p <= 8 else 1)
-            for b, r in res["batched"].items():
-                rows.append({"bench": "planner", "device": device, "prediction": pred, "people": p, "batch": b,
-                             "decisions_per_s": r, "reference_per_s": res["reference"], "ratio": res["ratio"][b]})
+            if (pred, p) not in reference:
+                ref = ScalarPlanner(cfg, wt_host)
+                states = scalar_states(random_inputs(wt_host, 3, p, cfg, seed=1, min_people=p,
+                                                     near_goal_fraction=0.0))
+                t = time.perf_counter()
+                for st in states:
+                    ref.plan(st, list(cfg.weights))
+                reference[(pred, p)] = len(states) / (time.perf_counter() - t)
+            for b in batch_sizes:
+                inp = random_inputs(wt, b, p, cfg, seed=b + p, min_people=p, near_goal_fraction=0.0)
+                weights = planner.default_weights(b)
+
+                def call(inp=inp, weights=weights, planner=planner) -> None:
+                    planner.plan(inp, weights)
+                    sync()
+
+                rate = b / _time(call, repeats=2, min_seconds=min_time)
+                rows.append({"bench": "planner", "device": device, "prediction": pred, "compile": compiled,
+                             "people": p, "batch": b, "decisions_per_s": rate,
+                             "real_time_factor": rate / cfg.rate_hz, "reference_per_s": reference[(pred, p)],
+                             "ratio": rate / reference[(pred, p)], "peak_rss_mb": peak_memory_mb(),
+                             **({"cuda_peak_mb": torch.cuda.max_memory_allocated() / 2**20}
+                                if device.startswith("cuda") else {})})
+                print(f"planner {pred:5s} compile={compiled!s:5s} people={p:2d} B={b:5d}: {rate:9.0f} decisions/s",
+                      flush=True)
     return rows
 
 
@@ -127,6 +165,43 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0)
     return rows
 
 
+def bench_train(device: str = "cpu", frames: int = 4096, overrides: tuple[str, ...] = ()) -> list[dict]:
+    """End-to-end training throughput of ``sac_default`` (collector workers, replay, SAC updates) over
+    ``frames`` frames: steady frames/s between the first and the last batch, and the whole wall time
+    including start-up (worker spawn, compilation). Held-out evaluation is left out."""
+    import tempfile
+    from pathlib import Path
+
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from sfw_rl.config import register
+    from sfw_rl.train import Trainer
+
+    register()
+    conf = Path(__file__).resolve().parent.parent / "conf"
+    base = ["+experiment=sac_default", f"device={device}", f"collector.total_frames={frames}",
+            "agent.warmup_frames=512", f"evaluation.every_frames={10 * frames}",
+            f"checkpoint_every_frames={10 * frames}",
+            "evaluation.baseline=false", "evaluation.runs=1", "evaluation.max_agent_steps=1",
+            "evaluation.episodes=[{world: paper_train, scenario: ep01}]", "logger=none"]
+    with initialize_config_dir(str(conf), version_base="1.3"):
+        dcfg = compose("train", overrides=[*base, *overrides])
+    cfg = OmegaConf.to_object(dcfg)
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        trainer = Trainer(cfg, Path(tmp))
+        summary = trainer.run()
+        wall = time.perf_counter() - start
+    hist = [h for h in trainer.history if "train/elapsed_s" in h]
+    first, last = hist[0], hist[-1]
+    steady = (last["frames"] - first["frames"]) / max(last["train/elapsed_s"] - first["train/elapsed_s"], 1e-9)
+    return [{"bench": "train", "device": device, "collector": cfg.collector.kind, "env_batch": cfg.env.batch_size,
+             "compile": cfg.planner.compile, "prediction": cfg.planner.prediction, "frames": summary["frames"],
+             "updates": summary["updates"], "frames_per_s": steady, "wall_s": wall,
+             "real_time_factor": steady * cfg.env.agent_period}]
+
+
 def peak_memory_mb() -> float:
     import resource
 
@@ -144,9 +219,11 @@ def _print(rows: list[dict]) -> None:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(prog="python -m sfw_rl.bench", description=__doc__)
-    ap.add_argument("what", choices=["sim", "planner", "sac", "all"])
+    ap.add_argument("what", choices=["sim", "planner", "sac", "train", "all"])
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--min-time", type=float, default=1.0, help="seconds per measurement")
+    ap.add_argument("--frames", type=int, default=4096, help="frames of the training benchmark")
+    ap.add_argument("--override", nargs="*", default=[], help="Hydra overrides for the training benchmark")
     args = ap.parse_args(argv)
     results: dict = {"machine": machine(), "results": []}
     if args.what in ("sim", "all"):
@@ -156,11 +233,16 @@ def main(argv: list[str] | None = None) -> None:
         _print(rows)
         results["results"] += rows
     if args.what in ("planner", "all"):
-        rows = bench_planner(args.device, people=(0, 4, 8, 16) if args.what == "all" else (8,))
+        rows = bench_planner(args.device, people=(0, 4, 8, 16) if args.what == "all" else (8,),
+                             min_time=args.min_time)
         _print(rows)
         results["results"] += rows
     if args.what in ("sac", "all"):
         rows = bench_sac(args.device)
+        _print(rows)
+        results["results"] += rows
+    if args.what in ("train", "all"):
+        rows = bench_train(args.device, args.frames, tuple(args.override))
         _print(rows)
         results["results"] += rows
     results["peak_memory_mb"] = peak_memory_mb()

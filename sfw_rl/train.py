@@ -270,6 +270,7 @@ class Trainer:
                         logs = self.update()
                 fps = (self.frames) / max(time.perf_counter() - start, 1e-9)
                 logs.update({"train/reward": batch.get(("next", "reward")).mean().item(), "train/fps": fps,
+                             "train/elapsed_s": time.perf_counter() - start,
                              "train/random_prob": float(self.explore.p), "train/updates": self.updates})
                 if ep_success:
                     logs["train/success"] = sum(ep_success) / len(ep_success)

@@ -257,6 +257,24 @@ def test_cheap_prediction_mostly_agrees_with_exact(default_wt):
     assert (exact.chosen == cheap.chosen).float().mean() >= 0.8
 
 
+@pytest.mark.parametrize("prediction", ["exact", "cheap"])
+def test_compiled_planner_matches_eager(default_wt, prediction):
+    """``compile: true`` runs the same arithmetic as eager mode: same decisions and (to float32 rounding)
+    the same cost terms, for a batch, for one row (planned twice inside) and with nobody perceived
+    (people and laser slots padded to two) -- one compiled graph for all of them."""
+    cfg = PlannerConfig(prediction=prediction)
+    eager, compiled = SFWPlanner(cfg, default_wt), SFWPlanner(replace(cfg, compile=True), default_wt)
+    cases = [(random_inputs(default_wt, 24, 6, cfg, seed=31, near_goal_fraction=0.3), random_weights(24, seed=32)),
+             (random_inputs(default_wt, 1, 3, cfg, seed=33, min_people=3), random_weights(1, seed=34)),
+             (random_inputs(default_wt, 3, 0, cfg, seed=35), random_weights(3, seed=36))]
+    for inp, w in cases:
+        a, b = eager.plan(inp, w), compiled.plan(inp, w)
+        assert torch.equal(a.chosen, b.chosen) and torch.equal(a.source, b.source)
+        assert torch.allclose(a.cmd, b.cmd, atol=1e-6)
+        assert torch.allclose(a.terms, b.terms, rtol=1e-4, atol=1e-4)
+        assert torch.equal(a.valid, b.valid)
+
+
 # ---------------------------------------------------------------------- perception
 
 

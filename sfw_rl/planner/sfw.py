@@ -13,7 +13,7 @@ The DWA baseline is this planner with the social weight ``w_s = 0``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import torch
 from torch import Tensor
@@ -99,20 +99,28 @@ def planner_sfm(cfg, base: SFMParams | None = None) -> SFMParams:
                    obstacle_mode=str(cfg.obstacle_mode))
 
 
-def compact(mask: Tensor, *tensors: Tensor) -> tuple[Tensor, ...]:
+def compact(mask: Tensor, *tensors: Tensor, minimum: int = 0) -> tuple[Tensor, ...]:
     """Move the valid entries of ``mask`` [B,N] to the front of dim 1 (stable) and cut N to the largest
-    valid count, so padded people slots and laser misses cost nothing. Returns (mask, *tensors)."""
+    valid count, so padded people slots and laser misses cost nothing; then pad with invalid (zero) slots
+    up to ``minimum`` (a compiled rollout specialises on sizes 0 and 1). Returns (mask, *tensors)."""
     n_max = mask.shape[1]
     n = int(mask.sum(-1).amax()) if mask.shape[0] and n_max else 0
-    if n == n_max:
-        return (mask, *tensors)
-    order = torch.argsort((~mask).to(torch.uint8), dim=1, stable=True)[:, :n]
+    if n < n_max:
+        order = torch.argsort((~mask).to(torch.uint8), dim=1, stable=True)[:, :n]
 
-    def take(t: Tensor) -> Tensor:
-        idx = order.view(*order.shape, *([1] * (t.ndim - 2))).expand(*order.shape, *t.shape[2:])
-        return t.gather(1, idx)
+        def take(t: Tensor) -> Tensor:
+            idx = order.view(*order.shape, *([1] * (t.ndim - 2))).expand(*order.shape, *t.shape[2:])
+            return t.gather(1, idx)
 
-    return (take(mask), *(take(t) for t in tensors))
+        mask, tensors = take(mask), tuple(take(t) for t in tensors)
+    if mask.shape[1] < minimum:
+        extra = minimum - mask.shape[1]
+
+        def pad(t: Tensor) -> Tensor:
+            return torch.cat((t, t.new_zeros(t.shape[0], extra, *t.shape[2:])), 1)
+
+        mask, tensors = pad(mask), tuple(pad(t) for t in tensors)
+    return (mask, *tensors)
 
 
 def check_weights(weights: Tensor, batch: int) -> None:
@@ -184,13 +192,15 @@ class SFWPlanner:
         return torch.where(inside, cost, torch.full_like(cost, math.inf))
 
     def people_step(self, px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, gx: Tensor, gy: Tensor, mask: Tensor,
-                    rfx: Tensor, rfy: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+                    rfx: Tensor, rfy: Tensor, pairs: tuple[Tensor, Tensor, Tensor]
+                    ) -> tuple[Tensor, Tensor, Tensor, Tensor]:
         """Advance predicted people (per axis, [...,P]) one rollout step under the SFM: naive goal (gx, gy),
         the other perceived people (each pair once) and the force (rfx, rfy) of the robot as an agent,
-        all from the state at the start of the step. Unperceived slots keep zero velocity."""
+        all from the state at the start of the step. ``pairs``: :func:`upper_pairs` of P (an argument, so a
+        compiled step does not specialise on the people count). Unperceived slots keep zero velocity."""
         p, v0 = self.people_sfm, float(self.cfg.people_velocity)
         fx, fy = goal_force_xy(px, py, vx, vy, gx, gy, v0, p)
-        mx, my = mutual_social_force(px, py, vx, vy, mask, p, self._pairs(px.shape[-1], px.device))
+        mx, my = mutual_social_force(px, py, vx, vy, mask, p, pairs)
         vx = vx + (fx + mx + rfx) * self.dt
         vy = vy + (fy + my + rfy) * self.dt
         scale = (v0 / torch.sqrt(vx * vx + vy * vy).clamp(min=1e-12)).clamp(max=1.0)
@@ -198,9 +208,10 @@ class SFWPlanner:
         vx, vy = torch.where(mask, vx * scale, zero), torch.where(mask, vy * scale, zero)
         return px + vx * self.dt, py + vy * self.dt, vx, vy
 
-    def _pairs(self, n: int, device: torch.device) -> tuple[Tensor, Tensor, Tensor]:
+    def _pairs(self, n: int) -> tuple[Tensor, Tensor, Tensor]:
         if n not in self._pair_cache:
-            self._pair_cache[n] = upper_pairs(n, device)
+            i, j, incidence = upper_pairs(n, self.device)
+            self._pair_cache[n] = (i, j, incidence.to(self.dtype))
         return self._pair_cache[n]
 
     def robot_people_forces(self, x: Tensor, y: Tensor, rvx: Tensor, rvy: Tensor, px: Tensor, py: Tensor,
@@ -225,7 +236,7 @@ class SFWPlanner:
     def _step_impl(self, x: Tensor, y: Tensor, th: Tensor, v: Tensor, w: Tensor, vc: Tensor, wc: Tensor,
                    px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, rfx: Tensor, rfy: Tensor, gx: Tensor,
                    gy: Tensor, mask: Tensor, radius: Tensor, ptx: Tensor, pty: Tensor, pts_mask: Tensor,
-                   predict: bool, social: bool) -> tuple[Tensor, ...]:
+                   pairs: tuple[Tensor, Tensor, Tensor], predict: bool, social: bool) -> tuple[Tensor, ...]:
         """One rollout step of every candidate [B,K]: move the people (``predict``: per candidate, under
         the robot's force ``rf`` from the start of the step), ramp the velocity toward the sample under
         the acceleration limits, integrate the unicycle, then score the new state.
@@ -238,7 +249,7 @@ class SFWPlanner:
         rr = float(cfg.robot_radius)
         av, aw = float(cfg.max_trans_acc) * dt, float(cfg.max_rot_acc) * dt
         if predict:
-            px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy)
+            px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy, pairs)
         v = v + (vc - v).clamp(-av, av)
         w = w + (wc - w).clamp(-aw, aw)
         mid = th + 0.5 * w * dt  # midpoint unicycle, as the simulator integrates
@@ -302,22 +313,27 @@ class SFWPlanner:
         gx, gy = px + t_goal * vx, py + t_goal * vy  # naive goals
         ptx, pty = (inp.laser_points[..., i].unsqueeze(1) for i in range(2))
         pts_mask = inp.laser_mask.unsqueeze(1)
+        pairs = self._pairs(px.shape[-1])
         # the robot's force on the people at the start (every candidate starts from the same state)
         x0, y0, th0, v0 = x[:, :1], y[:, :1], th[:, :1], v[:, :1]
         rfx, rfy, _, _ = self.robot_people_forces(x0, y0, v0 * torch.cos(th0), v0 * torch.sin(th0), px, py, vx, vy,
                                                   mask, False)
-        if not exact:  # cheap: one prediction per row, the robot keeping its current velocity
-            seq = self._cheap_prediction(inp, px, py, vx, vy, gx, gy, mask, rfx, rfy)
+        if exact:  # per-candidate people from the start: one layout, so one compiled graph for every step
+            px, py, vx, vy, rfx, rfy = (t.expand(b, k, t.shape[-1]).contiguous() for t in (px, py, vx, vy, rfx, rfy))
+        else:  # cheap: one prediction per row, the robot keeping its current velocity
+            seq = self._cheap_prediction(inp, px, py, vx, vy, gx, gy, mask, rfx, rfy, pairs)
+            rf0 = rfx, rfy
         valid = torch.ones(shape, dtype=torch.bool, device=dev)
         cost_sum = torch.zeros(shape, device=dev, dtype=dt_)
         work_sum = torch.zeros(shape, device=dev, dtype=dt_)
         xy = []
         for step in range(self.steps):
-            if not exact:
+            if not exact:  # the step's own robot force is unused; passing rf0 keeps one layout
                 px, py, vx, vy = seq[step]
+                rfx, rfy = rf0
             x, y, th, v, w, px, py, vx, vy, rfx, rfy, cost, ok, work = self._step(
                 x, y, th, v, w, vc, wc, px, py, vx, vy, rfx, rfy, gx, gy, mask, radius, ptx, pty, pts_mask,
-                exact, social)
+                pairs, exact, social)
             valid = valid & ok
             cost_sum = cost_sum + torch.where(ok, cost, torch.zeros_like(cost))
             work_sum = work_sum + work
@@ -335,7 +351,8 @@ class SFWPlanner:
         return out
 
     def _cheap_prediction(self, inp: PlannerInput, px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, gx: Tensor,
-                          gy: Tensor, mask: Tensor, rfx: Tensor, rfy: Tensor) -> list[tuple[Tensor, ...]]:
+                          gy: Tensor, mask: Tensor, rfx: Tensor, rfy: Tensor, pairs: tuple[Tensor, Tensor, Tensor]
+                          ) -> list[tuple[Tensor, ...]]:
         """People states (px, py, vx, vy) [B,1,P] after each step, predicted once per row against a robot
         that keeps its current (v, w): shared by all candidates, so the SFM runs per row, not per candidate.
         ``rf`` is the robot's force on the people at the start."""
@@ -343,16 +360,17 @@ class SFWPlanner:
         v, w = inp.vel[:, 0:1], inp.vel[:, 1:2]
         seq = []
         for _ in range(self.steps):
-            x, y, th, px, py, vx, vy, rfx, rfy = self._cheap(x, y, th, v, w, px, py, vx, vy, gx, gy, mask, rfx, rfy)
+            x, y, th, px, py, vx, vy, rfx, rfy = self._cheap(x, y, th, v, w, px, py, vx, vy, gx, gy, mask, rfx, rfy,
+                                                             pairs)
             seq.append((px, py, vx, vy))
         return seq
 
     def _cheap_step_impl(self, x: Tensor, y: Tensor, th: Tensor, v: Tensor, w: Tensor, px: Tensor, py: Tensor,
-                         vx: Tensor, vy: Tensor, gx: Tensor, gy: Tensor, mask: Tensor, rfx: Tensor, rfy: Tensor
-                         ) -> tuple[Tensor, ...]:
+                         vx: Tensor, vy: Tensor, gx: Tensor, gy: Tensor, mask: Tensor, rfx: Tensor, rfy: Tensor,
+                         pairs: tuple[Tensor, Tensor, Tensor]) -> tuple[Tensor, ...]:
         """One step of the cheap prediction: people under the robot's force, then the robot at constant
         (v, w), then the robot's force on the people at the new state."""
-        px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy)
+        px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy, pairs)
         mid = th + 0.5 * w * self.dt
         x, y = x + v * torch.cos(mid) * self.dt, y + v * torch.sin(mid) * self.dt
         th = wrap_angle(th + w * self.dt)
@@ -362,11 +380,13 @@ class SFWPlanner:
 
     # ------------------------------------------------------------------ decision
 
-    @staticmethod
-    def _compacted(inp: PlannerInput) -> PlannerInput:
-        """The same input with unperceived people and laser misses dropped where no row needs them."""
-        pm, ppos, pvel, prad = compact(inp.people_mask, inp.people_pos, inp.people_vel, inp.people_radius)
-        lm, pts = compact(inp.laser_mask, inp.laser_points)
+    def _compacted(self, inp: PlannerInput) -> PlannerInput:
+        """The same input with unperceived people and laser misses dropped where no row needs them (at
+        least two slots of each when compiled, so one graph serves every count)."""
+        minimum = 2 if self.cfg.compile else 0
+        pm, ppos, pvel, prad = compact(inp.people_mask, inp.people_pos, inp.people_vel, inp.people_radius,
+                                       minimum=minimum)
+        lm, pts = compact(inp.laser_mask, inp.laser_points, minimum=minimum)
         return replace(inp, people_mask=pm, people_pos=ppos, people_vel=pvel, people_radius=prad,
                        laser_mask=lm, laser_points=pts)
 
@@ -378,8 +398,21 @@ class SFWPlanner:
         use the approach trajectory if it is valid; else the lowest-cost valid grid candidate (ties:
         higher v, then lower |w|); when every candidate is rejected, stop.
         """
-        cfg = self.cfg
         inp = self._compacted(inp.to(self.device, self.dtype))
+        weights = torch.as_tensor(weights).to(self.device, self.dtype)
+        check_weights(weights, inp.batch_size)
+        if self.cfg.compile and inp.batch_size == 1:
+            # a compiled step specialises on size-1 dims: plan the row twice rather than compile again
+            two = PlannerInput(**{f.name: getattr(inp, f.name).expand(2, *getattr(inp, f.name).shape[1:])
+                                  for f in fields(PlannerInput)})
+            out = self._decide(two, weights.expand(2, 5), trajectories)
+            return PlannerOutput(**{f.name: None if getattr(out, f.name) is None else getattr(out, f.name)[:1]
+                                    for f in fields(PlannerOutput)})
+        return self._decide(inp, weights, trajectories)
+
+    def _decide(self, inp: PlannerInput, weights: Tensor, trajectories: bool) -> PlannerOutput:
+        """:meth:`plan` on a compacted input with checked weights."""
+        cfg = self.cfg
         b = inp.batch_size
         weights = torch.as_tensor(weights).to(self.device, self.dtype)
         check_weights(weights, b)

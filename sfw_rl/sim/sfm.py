@@ -157,7 +157,7 @@ def mutual_social_force(px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, mask: Te
     both = pick(mask, i) & pick(mask, j)
     zero = torch.zeros_like(fx)
     fx, fy = torch.where(both, fx, zero), torch.where(both, fy, zero)
-    inc = incidence.to(px.dtype)
+    inc = incidence if incidence.dtype == px.dtype else incidence.to(px.dtype)
     return fx @ inc, fy @ inc
 
 

@@ -20,7 +20,17 @@ from .geometry import crosses_segments, nearest_on_circles
 from .maps import WorldTensors, build_world_tensors, nearest_wall_points, obstacle_distance
 from .path import GridPlanner, lookahead, pad_paths
 from .scenarios import ScenarioBank
-from .sfm import SFMParams, goal_force, obstacle_force, robot_interaction, social_force_pairs, wrap_angle
+from .sfm import (
+    SFMParams,
+    goal_force,
+    mutual_social_force,
+    obstacle_force,
+    robot_interaction,
+    social_force_from_geometry,
+    social_geometry,
+    upper_pairs,
+    wrap_angle,
+)
 from .world import Scenario, World
 
 
@@ -199,6 +209,13 @@ class Simulator:
         vel = self.state.vel if vel is None else vel
         return vel[:, :1] * torch.stack((torch.cos(pose[:, 2]), torch.sin(pose[:, 2])), -1)
 
+    def _pairs(self, n: int) -> tuple[Tensor, Tensor, Tensor]:
+        """:func:`upper_pairs` of ``n`` pedestrian slots, built once."""
+        cache = self.__dict__.setdefault("_pair_cache", {})
+        if n not in cache:
+            cache[n] = upper_pairs(n, self.device)
+        return cache[n]
+
     def pedestrian_forces(self, st: SimState) -> Tensor:
         """Total SFM force [B,P,2] on each pedestrian: goal + social + obstacles (+ the robot)."""
         b, p = st.ped_mask.shape
@@ -208,16 +225,18 @@ class Simulator:
         force = goal_force(st.ped_pos, st.ped_vel, target, st.ped_speed, self.sfm)
 
         mode = self.cfg.people.robot_mode
-        src_pos, src_vel, src_mask = st.ped_pos, st.ped_vel, st.ped_mask
+        pos, vel = st.ped_pos, st.ped_vel
+        # each unordered pedestrian pair once (the force is antisymmetric)
+        sx, sy = mutual_social_force(pos[..., 0], pos[..., 1], vel[..., 0], vel[..., 1], st.ped_mask, self.sfm,
+                                     self._pairs(p))
         if mode == "agent":
-            src_pos = torch.cat((src_pos, st.pose[:, None, :2]), 1)
-            src_vel = torch.cat((src_vel, self.robot_world_velocity(st.pose, st.vel).unsqueeze(1)), 1)
-            src_mask = torch.cat((src_mask, torch.ones(b, 1, dtype=torch.bool, device=self.device)), 1)
-        pair = social_force_pairs(st.ped_pos, st.ped_vel, src_pos, src_vel, self.sfm)  # [B,P,M,2]
-        m = src_pos.shape[1]
-        not_self = ~torch.eye(p, m, dtype=torch.bool, device=self.device)
-        pair_mask = st.ped_mask.unsqueeze(-1) & src_mask.unsqueeze(-2) & not_self
-        force = force + torch.where(pair_mask.unsqueeze(-1), pair, torch.zeros_like(pair)).sum(-2)
+            robot_vel = self.robot_world_velocity(st.pose, st.vel)
+            geometry = social_geometry(st.pose[:, None, 0] - pos[..., 0], st.pose[:, None, 1] - pos[..., 1],
+                                       vel[..., 0] - robot_vel[:, None, 0], vel[..., 1] - robot_vel[:, None, 1],
+                                       self.sfm)
+            rx, ry = social_force_from_geometry(geometry, self.sfm, self.sfm.epsilon)
+            sx, sy = sx + rx, sy + ry
+        force = force + torch.stack((sx, sy), -1)
 
         pts = [nearest_wall_points(st.ped_pos, self.wt)]
         if self.wt.circles.shape[0]:
