@@ -224,17 +224,21 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--min-time", type=float, default=1.0, help="seconds per measurement")
     ap.add_argument("--frames", type=int, default=4096, help="frames of the training benchmark")
     ap.add_argument("--override", nargs="*", default=[], help="Hydra overrides for the training benchmark")
+    ap.add_argument("--batch", type=int, nargs="+", default=None,
+                    help="batch sizes (default: 1 64 256 1024 4096 for all, fewer for sim/planner alone)")
+    ap.add_argument("--people", type=int, nargs="+", default=None,
+                    help="pedestrian counts (default: 0 4 8 16 for all, 8 for sim/planner alone)")
     args = ap.parse_args(argv)
+    everything = args.what == "all"
+    sizes = tuple(args.batch or ((1, 64, 256, 1024, 4096) if everything else (1, 64, 1024)))
+    people = tuple(args.people or ((0, 4, 8, 16) if everything else (8,)))
     results: dict = {"machine": machine(), "results": []}
     if args.what in ("sim", "all"):
-        people = (0, 4, 8, 16) if args.what == "all" else (8,)
-        sizes = (1, 64, 256, 1024, 4096) if args.what == "all" else (1, 64, 1024)
         rows = bench_sim(args.device, batch_sizes=sizes, people=people, min_time=args.min_time)
         _print(rows)
         results["results"] += rows
     if args.what in ("planner", "all"):
-        rows = bench_planner(args.device, people=(0, 4, 8, 16) if args.what == "all" else (8,),
-                             min_time=args.min_time)
+        rows = bench_planner(args.device, batch_sizes=sizes, people=people, min_time=args.min_time)
         _print(rows)
         results["results"] += rows
     if args.what in ("sac", "all"):

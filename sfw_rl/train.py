@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import json
+import multiprocessing as mp
 import os
 import shutil
 import signal
@@ -69,8 +70,20 @@ def eval_parts(cfg: TrainConfig) -> list[tuple[EnvParts, torch.Tensor]]:
     return out
 
 
+def use_spawn() -> None:
+    """Start collector and ParallelEnv workers with ``spawn``, TorchRL's own default.
+
+    ``torch.compile`` fixes the global start method to ``fork`` the first time it compiles (the planner
+    in the main process does, for the baseline evaluation); a forked worker inherits inductor's compile
+    pool without its threads and hangs for ever on its first compilation. Spawned workers start clean."""
+    if mp.get_start_method(allow_none=True) != "spawn":
+        mp.set_start_method("spawn", force=True)
+
+
 def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int):
     kind = cfg.collector.kind
+    if kind != "single":
+        use_spawn()
     common = dict(frames_per_batch=cfg.collector.frames_per_batch, total_frames=total_frames,
                   device=cfg.device)
     if kind == "single":

@@ -57,3 +57,17 @@ def test_unknown_key_fails_before_any_work(tmp_path):
 def test_wrong_type_fails_with_the_key(tmp_path):
     r = run_train(tmp_path, "+experiment=smoke", "agent.lr=fast", f"hydra.run.dir={tmp_path / 'bad'}")
     assert r.returncode != 0 and "agent.lr" in r.stderr
+
+
+def test_collector_workers_spawn_even_after_torch_compile():
+    """torch.compile fixes the start method to fork; forked collector workers would inherit inductor's
+    compile pool without its threads and hang on their first compilation, so workers are spawned."""
+    import multiprocessing as mp
+
+    import torch
+
+    from sfw_rl.train import use_spawn
+
+    torch.compile(lambda x: x * 2 + 1, dynamic=True)(torch.ones(3))
+    use_spawn()
+    assert mp.get_start_method() == "spawn"
