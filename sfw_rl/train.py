@@ -27,6 +27,7 @@ from torchrl.collectors import Collector, MultiAsyncCollector, MultiSyncCollecto
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.envs import EnvBase, ParallelEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
+from torchrl.weight_update import SharedMemWeightSyncScheme
 from tqdm import tqdm
 
 from sfw_rl.agent.sac import DecayingRandomPolicy, make_actor, make_loss, make_qvalue
@@ -99,7 +100,10 @@ def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int)
     fns = [functools.partial(make_env, replace(sub, seed=parts.seed + 101 * i), cfg.device, cfg.threads)
            for i in range(n)]
     cls = MultiSyncCollector if kind == "multi_sync" else MultiAsyncCollector
-    return cls(fns, policy, **common)
+    # atomic: each worker keeps its own copy of the weights (and of the exploration probability buffer)
+    # and takes the learner's new version between two policy calls, at update_policy_weights_(); without
+    # it a worker reads the weights in place while the optimiser writes them
+    return cls(fns, policy, weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}, **common)
 
 
 class StopFlag:
