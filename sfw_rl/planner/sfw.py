@@ -24,8 +24,7 @@ from sfw_rl.sim.sfm import (
     goal_force_xy,
     mutual_social_force,
     obstacle_force_xy,
-    social_force_from_geometry,
-    social_geometry,
+    robot_on_people_xy,
     upper_pairs,
     wrap_angle,
 )
@@ -162,7 +161,6 @@ class SFWPlanner:
         self.grid_shape = tuple(distance.shape)
         self.cost_grid = costmap_from_distance(distance, inscribed_radius(cfg), float(cfg.inflation_radius),
                                                float(cfg.cost_scaling)).reshape(-1)
-        self._pair_cache: dict[int, tuple[Tensor, Tensor, Tensor]] = {}
         self._step = torch.compile(self._step_impl, dynamic=True) if cfg.compile else self._step_impl
         self._cheap = torch.compile(self._cheap_step_impl, dynamic=True) if cfg.compile else self._cheap_step_impl
 
@@ -209,29 +207,16 @@ class SFWPlanner:
         return px + vx * self.dt, py + vy * self.dt, vx, vy
 
     def _pairs(self, n: int) -> tuple[Tensor, Tensor, Tensor]:
-        if n not in self._pair_cache:
-            i, j, incidence = upper_pairs(n, self.device)
-            self._pair_cache[n] = (i, j, incidence.to(self.dtype))
-        return self._pair_cache[n]
+        i, j, incidence = upper_pairs(n, self.device)
+        return i, j, incidence.to(self.dtype)
 
     def robot_people_forces(self, x: Tensor, y: Tensor, rvx: Tensor, rvy: Tensor, px: Tensor, py: Tensor,
                             vx: Tensor, vy: Tensor, mask: Tensor, work_too: bool
                             ) -> tuple[Tensor, Tensor, Tensor | None, Tensor | None]:
-        """Force of the robot (x, y) [...] with world velocity (rvx, rvy) on each person [...,P], masked.
-
-        One geometry serves both epsilons: the side-preferring force (people's prediction; the robot
-        feels its negation) and, with ``work_too``, the force the social work counts (``work_people_epsilon``).
-        """
-        geometry = social_geometry(x.unsqueeze(-1) - px, y.unsqueeze(-1) - py, vx - rvx.unsqueeze(-1),
-                                   vy - rvy.unsqueeze(-1), self.sfm)
-        zero = torch.zeros_like(geometry[0])
-        fx, fy = social_force_from_geometry(geometry, self.sfm, self.sfm.epsilon)
-        fx, fy = torch.where(mask, fx, zero), torch.where(mask, fy, zero)
-        if not work_too:
-            return fx, fy, None, None
-        eps0 = self.sfm.work_people_epsilon
-        wx, wy = (fx, fy) if eps0 == self.sfm.epsilon else social_force_from_geometry(geometry, self.sfm, eps0)
-        return fx, fy, torch.where(mask, wx, zero), torch.where(mask, wy, zero)
+        """:func:`robot_on_people_xy` with the planner's SFM: the side-preferring force moves the
+        predicted people (the robot feels its negation); with ``work_too`` also the social work's."""
+        return robot_on_people_xy(x, y, rvx, rvy, px, py, vx, vy, mask, self.sfm,
+                                  self.sfm.work_people_epsilon if work_too else None)
 
     def _step_impl(self, x: Tensor, y: Tensor, th: Tensor, v: Tensor, w: Tensor, vc: Tensor, wc: Tensor,
                    px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, rfx: Tensor, rfy: Tensor, gx: Tensor,

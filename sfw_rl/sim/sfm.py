@@ -8,6 +8,7 @@ Python. Formulas: ``shared/reference/sfw-reference.md`` section 1.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -126,9 +127,11 @@ def social_force_pairs(
     return torch.stack((fx, fy), -1)
 
 
+@functools.lru_cache(maxsize=64)
 def upper_pairs(n: int, device: torch.device | str = "cpu") -> tuple[Tensor, Tensor, Tensor]:
     """Index pairs ``i < j`` of ``n`` agents and the [Q,n] incidence matrix (+1 at i, -1 at j) that adds
-    each pair's force to ``i`` and subtracts it from ``j`` (Newton's third law of this model)."""
+    each pair's force to ``i`` and subtracts it from ``j`` (Newton's third law of this model). Cached:
+    callers build it once per agent count and never write to it."""
     i, j = torch.triu_indices(n, n, offset=1, device=device)
     incidence = torch.zeros(i.numel(), n, device=device)
     q = torch.arange(i.numel(), device=device)
@@ -217,6 +220,26 @@ def social_work(robot_social: Tensor, robot_obstacle: Tensor, people_from_robot:
     return (_norm(robot_social) - _TINY) + (_norm(robot_obstacle) - _TINY) + per_person.sum(-1)
 
 
+def robot_on_people_xy(x: Tensor, y: Tensor, rvx: Tensor, rvy: Tensor, px: Tensor, py: Tensor, vx: Tensor,
+                       vy: Tensor, mask: Tensor, p: SFMParams, work_epsilon: float | None = None
+                       ) -> tuple[Tensor, Tensor, Tensor | None, Tensor | None]:
+    """Social force of the robot at (x, y) [...] with world velocity (rvx, rvy) on each person [...,P],
+    zero where ``mask`` is False, from one geometry: (fx, fy) with the side preference ``p.epsilon`` (the
+    robot itself feels exactly the negation, see :func:`social_geometry`) and, if ``work_epsilon`` is
+    given, (wx, wy) with that epsilon (the social work's force on people)."""
+    geometry = social_geometry(x.unsqueeze(-1) - px, y.unsqueeze(-1) - py, vx - rvx.unsqueeze(-1),
+                               vy - rvy.unsqueeze(-1), p)
+    zero = torch.zeros_like(geometry[0])
+    fx, fy = social_force_from_geometry(geometry, p, p.epsilon)
+    fx, fy = torch.where(mask, fx, zero), torch.where(mask, fy, zero)
+    if work_epsilon is None:
+        return fx, fy, None, None
+    if work_epsilon == p.epsilon:
+        return fx, fy, fx, fy
+    wx, wy = social_force_from_geometry(geometry, p, work_epsilon)
+    return fx, fy, torch.where(mask, wx, zero), torch.where(mask, wy, zero)
+
+
 def robot_interaction(
     robot_pos: Tensor,
     robot_vel: Tensor,
@@ -234,13 +257,11 @@ def robot_interaction(
     robot [...,P,2], social work [...]). ``robot_vel`` is the world-frame velocity vector (the reference
     passed the robot-frame one, a defect fixed here).
     """
-    on_robot = social_force_pairs(robot_pos.unsqueeze(-2), robot_vel.unsqueeze(-2), people_pos, people_vel, p)
-    on_robot = torch.where(people_mask.unsqueeze(-1), on_robot.squeeze(-3), torch.zeros_like(people_pos))
-    robot_social = on_robot.sum(-2)
-    from_robot = social_force_pairs(
-        people_pos, people_vel, robot_pos.unsqueeze(-2), robot_vel.unsqueeze(-2), p, p.work_people_epsilon
-    )
-    from_robot = torch.where(people_mask.unsqueeze(-1), from_robot.squeeze(-2), torch.zeros_like(people_pos))
+    fx, fy, wx, wy = robot_on_people_xy(robot_pos[..., 0], robot_pos[..., 1], robot_vel[..., 0], robot_vel[..., 1],
+                                        people_pos[..., 0], people_pos[..., 1], people_vel[..., 0],
+                                        people_vel[..., 1], people_mask, p, p.work_people_epsilon)
+    robot_social = torch.stack((-fx.sum(-1), -fy.sum(-1)), -1)  # the robot feels the negation
+    from_robot = torch.stack((wx, wy), -1)
     robot_obs = obstacle_force(robot_pos, robot_radius, obstacle_points, obstacle_mask, p)
     work = social_work(robot_social, robot_obs, from_robot, people_mask)
     return robot_social, robot_obs, from_robot, work

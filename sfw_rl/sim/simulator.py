@@ -26,8 +26,7 @@ from .sfm import (
     mutual_social_force,
     obstacle_force,
     robot_interaction,
-    social_force_from_geometry,
-    social_geometry,
+    robot_on_people_xy,
     upper_pairs,
     wrap_angle,
 )
@@ -209,13 +208,6 @@ class Simulator:
         vel = self.state.vel if vel is None else vel
         return vel[:, :1] * torch.stack((torch.cos(pose[:, 2]), torch.sin(pose[:, 2])), -1)
 
-    def _pairs(self, n: int) -> tuple[Tensor, Tensor, Tensor]:
-        """:func:`upper_pairs` of ``n`` pedestrian slots, built once."""
-        cache = self.__dict__.setdefault("_pair_cache", {})
-        if n not in cache:
-            cache[n] = upper_pairs(n, self.device)
-        return cache[n]
-
     def pedestrian_forces(self, st: SimState) -> Tensor:
         """Total SFM force [B,P,2] on each pedestrian: goal + social + obstacles (+ the robot)."""
         b, p = st.ped_mask.shape
@@ -228,13 +220,12 @@ class Simulator:
         pos, vel = st.ped_pos, st.ped_vel
         # each unordered pedestrian pair once (the force is antisymmetric)
         sx, sy = mutual_social_force(pos[..., 0], pos[..., 1], vel[..., 0], vel[..., 1], st.ped_mask, self.sfm,
-                                     self._pairs(p))
+                                     upper_pairs(p, self.device))
         if mode == "agent":
             robot_vel = self.robot_world_velocity(st.pose, st.vel)
-            geometry = social_geometry(st.pose[:, None, 0] - pos[..., 0], st.pose[:, None, 1] - pos[..., 1],
-                                       vel[..., 0] - robot_vel[:, None, 0], vel[..., 1] - robot_vel[:, None, 1],
-                                       self.sfm)
-            rx, ry = social_force_from_geometry(geometry, self.sfm, self.sfm.epsilon)
+            rx, ry, _, _ = robot_on_people_xy(st.pose[:, 0], st.pose[:, 1], robot_vel[:, 0], robot_vel[:, 1],
+                                              pos[..., 0], pos[..., 1], vel[..., 0], vel[..., 1], st.ped_mask,
+                                              self.sfm)
             sx, sy = sx + rx, sy + ry
         force = force + torch.stack((sx, sy), -1)
 
