@@ -1,28 +1,21 @@
-"""Decisions per second of the batched SFW planner, and of the scalar reference, on random valid states.
-
-``python -m sfw_rl.planner.benchmark`` prints a table. States are random robot poses in free space of
+"""Random valid planner states and weights, shared by the planner tests and ``python -m sfw_rl.bench planner``
+(decisions/s of the batched planner and of the scalar reference). States are random robot poses in free space of
 the default world with real LiDAR scans (walls and people), up to ``people`` perceived pedestrians
-around the robot, and a waypoint 2 m away. Not a test: numbers depend on the machine (docs/planner.md
-records the measured ones).
+around the robot, and a waypoint 2 m away.
 """
 
 from __future__ import annotations
 
-import argparse
 import math
 import time
-from dataclasses import replace
 
 import torch
 
 from sfw_rl.sim import lidar
-from sfw_rl.sim.maps import WorldTensors, build_world_tensors
-from sfw_rl.sim.world import load_world
+from sfw_rl.sim.maps import WorldTensors
 
 from .config import PlannerConfig
 from .perception import PlannerInput, filter_people_points, select_laser_points
-from .reference import ScalarPlanner, scalar_states
-from .sfw import SFWPlanner
 
 
 def _free_points(wt: WorldTensors, n: int, clearance: float, g: torch.Generator,
@@ -111,76 +104,3 @@ def _time(fn, repeats: int, min_seconds: float = 1.0) -> float:
         dt = time.perf_counter() - t
         best, spent, n = min(best, dt), spent + dt, n + 1
     return best
-
-
-def run(batch_sizes=(1, 64, 256, 1024), people: int = 8, repeats: int = 3, cfg: PlannerConfig | None = None,
-        reference_decisions: int = 4, threads: int | None = 2, world: str = "default",
-        device: str | None = None) -> dict:
-    """Decisions/s of the batched planner at each batch size and of the scalar reference.
-
-    ``device`` overrides ``cfg.device`` (the reference always runs on the host).
-
-    Returns ``{"batched": {B: decisions/s}, "reference": decisions/s, "ratio": {B: batched/reference},
-    "config": {...}}``.
-    """
-    if threads:
-        torch.set_num_threads(threads)
-    cfg = cfg or PlannerConfig()
-    if device is not None:
-        cfg = replace(cfg, device=device)
-    wt = build_world_tensors(load_world(world), cfg.device)
-    planner = SFWPlanner(cfg, wt)
-    out: dict = {"batched": {}, "ratio": {},
-                 "config": {"prediction": cfg.prediction, "laser_stride": cfg.laser_stride, "people": people,
-                            "candidates": planner.num_candidates, "steps": planner.steps,
-                            "threads": torch.get_num_threads(), "compile": cfg.compile, "device": cfg.device}}
-    for b in batch_sizes:
-        inp = random_inputs(wt, b, people, cfg, seed=b, min_people=people, near_goal_fraction=0.0)
-        weights = planner.default_weights(b)
-        sec = _time(lambda inp=inp, weights=weights: planner.plan(inp, weights), repeats)
-        out["batched"][b] = b / sec
-    ref = ScalarPlanner(cfg, wt)
-    inp = random_inputs(wt, reference_decisions, people, cfg, seed=1, min_people=people,
-                        near_goal_fraction=0.0)
-    states = scalar_states(inp)
-    w = list(cfg.weights)
-    t = time.perf_counter()
-    for s in states:
-        ref.plan(s, w)
-    out["reference"] = reference_decisions / (time.perf_counter() - t)
-    for b, r in out["batched"].items():
-        out["ratio"][b] = r / out["reference"]
-    return out
-
-
-def _table(res: dict) -> str:
-    c = res["config"]
-    lines = [f"SFW planner: prediction={c['prediction']} laser_stride={c['laser_stride']} "
-             f"compile={c['compile']} people={c['people']} candidates={c['candidates']} "
-             f"steps={c['steps']} threads={c['threads']}",
-             f"{'B':>6} {'decisions/s':>12} {'x reference':>12}"]
-    for b, r in res["batched"].items():
-        lines.append(f"{b:>6} {r:>12.0f} {res['ratio'][b]:>12.0f}")
-    lines.append(f"{'ref':>6} {res['reference']:>12.2f}")
-    return "\n".join(lines)
-
-
-def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--batch", type=int, nargs="+", default=[1, 64, 256, 1024])
-    ap.add_argument("--people", type=int, default=8)
-    ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--prediction", nargs="+", default=["exact", "cheap"])
-    ap.add_argument("--stride", type=int, nargs="+", default=[1, 5])
-    ap.add_argument("--compile", action="store_true")
-    ap.add_argument("--threads", type=int, default=2)
-    a = ap.parse_args(argv)
-    for pred in a.prediction:
-        for stride in a.stride:
-            cfg = replace(PlannerConfig(), prediction=pred, laser_stride=stride, compile=a.compile)
-            print(_table(run(tuple(a.batch), a.people, a.repeats, cfg, threads=a.threads)), flush=True)
-            print()
-
-
-if __name__ == "__main__":
-    main()
