@@ -26,3 +26,34 @@ def room_world(size: float = 10.0, scenarios: dict | None = None, **extra) -> di
 @pytest.fixture
 def room():
     return parse_world(room_world(), source="room.yaml")
+
+
+HYPOTHESIS_SEED = 20261215  # the fixed seed of local runs (override: pytest --hypothesis-seed=N)
+
+
+def _hypothesis_profiles() -> None:
+    """Property tests draw the same examples on every run, so a failure seen once is seen again: in CI
+    (``CI`` set) hypothesis is derandomised (examples derived from each test's name, no database);
+    locally a fixed seed is used (see :func:`pytest_configure`). ``HYPOTHESIS_PROFILE=explore`` draws fresh
+    examples on purpose (no fixed seed)."""
+    import os
+
+    from hypothesis import settings
+
+    settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
+    settings.register_profile("dev", print_blob=True)
+    settings.register_profile("explore", print_blob=True)
+    settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
+
+
+_hypothesis_profiles()
+
+
+@pytest.hookimpl(tryfirst=True)  # before hypothesis' own pytest_configure reads the seed option
+def pytest_configure(config):
+    import os
+
+    if os.environ.get("CI") or os.environ.get("HYPOTHESIS_PROFILE") == "explore":
+        return
+    if getattr(config.option, "hypothesis_seed", "unset") is None:
+        config.option.hypothesis_seed = HYPOTHESIS_SEED

@@ -1,7 +1,7 @@
 """Property-based invariants of simulator and planner on random worlds (hypothesis)."""
 
 import torch
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from sfw_rl.planner.config import PlannerConfig
@@ -39,26 +39,33 @@ def random_world(draw):
 
 
 def build(data):
+    """The world and a reset simulator; drawn layouts that are no valid task (a start or goal inside a
+    random wall, no global path) are rejected with ``assume``, so they count as rejections, not passes."""
     try:
-        return parse_world(data, source="random.yaml")
+        world = parse_world(data, source="random.yaml")
     except WorldError:
-        return None  # a start or goal inside a random wall: not a world, nothing to test
+        world = None
+    assume(world is not None)
+    return world
+
+
+def reset_sim(world, cfg, batch_size=2):
+    try:
+        sim = Simulator(world, cfg, batch_size=batch_size)
+        sim.reset()
+    except RuntimeError:  # no global path in this random layout
+        sim = None
+    assume(sim is not None)
+    return sim
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(random_world(), st.lists(st.tuples(st.floats(-0.2, 1.0), st.floats(-2.0, 2.0)), min_size=1, max_size=4),
        st.sampled_from(["obstacle", "agent", "ignore"]))
 def test_simulator_invariants(data, commands, mode):
-    world = build(data)
-    if world is None:
-        return
     cfg = SimConfig()
     cfg.people.robot_mode = mode
-    try:
-        sim = Simulator(world, cfg, batch_size=2)
-        sim.reset()
-    except RuntimeError:  # no global path in this random layout
-        return
+    sim = reset_sim(build(data), cfg)
     for k in range(60):
         v, w = commands[k % len(commands)]
         before = sim.state.ped_pos.clone()
@@ -81,14 +88,7 @@ def test_simulator_invariants(data, commands, mode):
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(random_world(), st.lists(st.floats(0.0, 5.0), min_size=5, max_size=5))
 def test_planner_output_within_velocity_limits(data, weights):
-    world = build(data)
-    if world is None:
-        return
-    try:
-        sim = Simulator(world, SimConfig(), batch_size=2)
-        sim.reset()
-    except RuntimeError:
-        return
+    sim = reset_sim(build(data), SimConfig())
     pcfg = PlannerConfig()
     planner = SFWPlanner(pcfg, sim.wt)
     for _ in range(5):
