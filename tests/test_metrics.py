@@ -136,6 +136,42 @@ def test_person_approaching_linearly_band_percentages() -> None:
     assert m["avg_dist_people"] == pytest.approx(2.1, abs=1e-5)
 
 
+def _gaps_exact(gaps: list[float]) -> Trajectories:
+    """float64, zero radii: d_k equals each given gap exactly (|(g, 0)| == g), so band edges are hit exactly."""
+    t = len(gaps)
+    z = torch.zeros(1, t, dtype=torch.float64)
+    people = torch.stack([torch.tensor(gaps, dtype=torch.float64), torch.zeros(t, dtype=torch.float64)], -1)
+    return Trajectories(dt=0.5, valid=torch.ones(1, t, dtype=torch.bool),
+                        robot_pose=torch.zeros(1, t, 3, dtype=torch.float64), robot_vel=torch.zeros(1, t, 2,
+                        dtype=torch.float64), robot_radius=0.0, people_pos=people.view(1, t, 1, 2),
+                        people_vel=torch.zeros(1, t, 1, 2, dtype=torch.float64),
+                        people_mask=torch.ones(1, t, 1, dtype=torch.bool),
+                        people_radius=torch.zeros(1, 1, dtype=torch.float64),
+                        goal=torch.tensor([[100.0, 100.0]], dtype=torch.float64), goal_tolerance=0.2,
+                        time_limit=torch.tensor([1000.0], dtype=torch.float64), social_work=z)
+
+
+@pytest.mark.parametrize(("gap", "band"), [
+    (0.0, "intimate"), (0.4499, "intimate"), (0.45, "personal"), (0.5, "personal"), (0.59, "personal"),
+    (1.1999, "personal"), (1.2, "social"), (3.5999, "social"), (3.6, "public"), (10.0, "public"),
+])
+def test_proxemics_band_edges_belong_to_the_band_above(gap: float, band: str) -> None:
+    # Hall's bands as HuNavSim: intimate [0, 0.45), personal [0.45, 1.2), social [1.2, 3.6), public [3.6, inf)
+    m = one(_gaps_exact([gap]))
+    for b in ("intimate", "personal", "social", "public"):
+        assert m[f"proxemics_{b}"] == (100.0 if b == band else 0.0), (gap, b)
+
+
+def test_proxemics_percentages_over_steps_at_the_edges() -> None:
+    m = one(_gaps_exact([0.2, 0.45, 0.45, 1.2, 1.2, 1.2, 3.6, 3.6]))
+    assert m["proxemics_intimate"] == pytest.approx(100 * 1 / 8)
+    assert m["proxemics_personal"] == pytest.approx(100 * 2 / 8)
+    assert m["proxemics_social"] == pytest.approx(100 * 3 / 8)
+    assert m["proxemics_public"] == pytest.approx(100 * 2 / 8)
+    assert m["min_dist_people"] == pytest.approx(0.2)
+    assert m["avg_dist_people"] == pytest.approx((0.2 + 0.9 + 3.6 + 7.2) / 8)
+
+
 def test_closest_of_several_people_and_absent_steps() -> None:
     # two people; the nearer one decides d_k; steps with nobody present are left out of the statistics
     people = torch.cat([person_at_gaps([2.0] * 4), person_at_gaps([0.8] * 4)], 1)

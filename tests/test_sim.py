@@ -203,6 +203,65 @@ def test_robot_modes_change_pedestrian_reaction():
     assert not torch.allclose(end["agent"], end["ignore"])
 
 
+def _robot_push_on_pedestrian(mode: str) -> torch.Tensor:
+    """Force on one pedestrian in ``mode`` minus the same force with the robot ignored (goal, walls, others
+    unchanged): the robot's own push. Reference geometry: robot at p, world velocity (0.5, 0); the pedestrian
+    at p + (2, 0.3) walking (-1, 0), toward the robot."""
+    ped = {"start": [12.0, 10.3], "waypoints": [[2.0, 10.3]], "speed": 1.0}
+    w = parse_world(room_world(size=20.0, scenarios={"s": {"robot": {"start": [10.0, 10.0, 0.0], "goal": [18, 10]},
+                                                            "pedestrians": [ped]}}))
+    forces = {}
+    for m in (mode, "ignore"):
+        cfg = SimConfig()
+        cfg.people.robot_mode = m
+        sim = Simulator(w, cfg, batch_size=1)
+        sim.reset()
+        st = sim.state
+        st.pose[:] = torch.tensor([10.0, 10.0, 0.0])
+        st.vel[:] = torch.tensor([0.5, 0.0])
+        st.ped_pos[0, 0] = torch.tensor([12.0, 10.3])
+        st.ped_vel[0, 0] = torch.tensor([-1.0, 0.0])
+        forces[m] = sim.pedestrian_forces(st)[0, 0]
+    return forces[mode] - forces["ignore"]
+
+
+def test_robot_as_agent_pushes_people_away_with_the_reference_force():
+    push = _robot_push_on_pedestrian("agent")
+    # reference vector (Moussaid 2009 with lightsfm constants, A = 2.1): the robot's force on the pedestrian
+    # is the negation of the pedestrian's force on the robot with side preference 0.005, (-0.36882, -0.45638)
+    assert push.tolist() == pytest.approx([0.36882, 0.45638], abs=1e-4)
+    away = torch.tensor([2.0, 0.3])
+    assert torch.dot(push, away).item() > 0.0  # away from the robot, never toward it
+
+
+def test_robot_as_obstacle_pushes_people_away():
+    push = _robot_push_on_pedestrian("obstacle")
+    # obstacle force from the nearest point of the robot's 0.4 m disc: w_o exp(-d / sigma) along (p - o) / |p - o|
+    centre = math.hypot(2.0, 0.3)
+    d = centre - 0.4 - 0.35
+    expected = 10.0 * math.exp(-d / 0.2)
+    assert push.norm().item() == pytest.approx(expected, rel=1e-3)
+    assert push.tolist() == pytest.approx([expected * 2.0 / centre, expected * 0.3 / centre], rel=1e-3)
+
+
+def test_robot_as_agent_keeps_an_approaching_person_farther_away():
+    ped = {"start": [5.0, 5.0], "waypoints": [[1.0, 5.0]], "speed": 0.6, "cyclic": False}
+    w = _ped_world(ped, robot_start=(3.0, 5.0, 0.0), goal=(9.0, 9.0))
+    gap = {}
+    for mode in ("agent", "ignore"):
+        cfg = SimConfig()
+        cfg.people.robot_mode = mode
+        sim = Simulator(w, cfg, batch_size=1)
+        sim.reset()
+        sim.state.pose[:] = torch.tensor([3.0, 5.05, 0.0])
+        closest = math.inf
+        for _ in range(20):
+            sim.step(torch.zeros(1, 2))
+            closest = min(closest, torch.linalg.vector_norm(sim.state.ped_pos[0, 0] - sim.state.pose[0, :2]).item())
+        gap[mode] = closest
+    assert gap["agent"] > gap["ignore"] + 0.05
+
+
 def test_bad_sim_config_is_refused():
     cfg = SimConfig(dt=-0.1)
     with pytest.raises(ValueError, match=r"sim.dt: must be > 0"):

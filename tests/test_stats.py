@@ -53,3 +53,86 @@ def test_stratified_bootstrap_matches_mean_of_group_means_and_brackets_it():
     assert mean == pytest.approx((0.75 + 0.0 + 6.0) / 3)
     assert lo <= mean <= hi
     assert stratified_bootstrap_ci(groups, n_boot=500, seed=3) == (mean, lo, hi)
+
+
+# ------------------------------------------------------------------ against independent computations
+
+
+def _quantile(sorted_x: np.ndarray, q: float) -> float:
+    """The linear-interpolation quantile (numpy's default, Hyndman-Fan type 7), written out."""
+    h = (len(sorted_x) - 1) * q
+    lo = math.floor(h)
+    hi = min(lo + 1, len(sorted_x) - 1)
+    return float(sorted_x[lo] + (h - lo) * (sorted_x[hi] - sorted_x[lo]))
+
+
+def test_interval_is_the_2_5_and_97_5_percent_quantiles_of_resampled_means() -> None:
+    x = np.array([0.3, 1.9, 2.2, 0.0, 5.1, 1.4, 3.3, 2.8])
+    n_boot = 400
+    # every resample draws len(x) indices from default_rng(seed), all resamples at once (row = resample)
+    idx = np.random.default_rng(7).integers(0, len(x), size=(n_boot, len(x)))
+    means = np.sort(np.array([sum(x[i] for i in row) / len(x) for row in idx]))
+    mean, low, high = bootstrap_ci(x, n_boot=n_boot, seed=7)
+    assert mean == pytest.approx(sum(x) / len(x))
+    assert low == pytest.approx(_quantile(means, 0.025), abs=1e-12)
+    assert high == pytest.approx(_quantile(means, 0.975), abs=1e-12)
+    assert bootstrap_ci(x, n_boot=n_boot, seed=7, alpha=0.1)[1:] == pytest.approx(
+        (_quantile(means, 0.05), _quantile(means, 0.95)), abs=1e-12)
+
+
+def test_width_matches_the_normal_approximation_of_a_95_percent_interval() -> None:
+    # for a large sample the bootstrap distribution of the mean is ~ N(mean, s^2 / n) (s: plug-in std), so the
+    # 95% percentile interval is mean +- 1.96 s / sqrt(n); a 90% interval would be 16% narrower (1.645)
+    x = np.random.default_rng(11).normal(0.0, 2.0, size=400)
+    s = math.sqrt(sum((v - x.mean()) ** 2 for v in x) / len(x))
+    half = 1.959964 * s / math.sqrt(len(x))
+    mean, low, high = bootstrap_ci(x, n_boot=4000, seed=0)
+    assert (high - low) / (2 * half) == pytest.approx(1.0, abs=0.06)
+    assert (low + high) / 2 == pytest.approx(mean, abs=0.1 * half)
+
+
+def test_every_value_is_resampled_including_the_last() -> None:
+    # one nonzero value, placed last: the resampled means must sometimes include it (a resample of 5 misses
+    # it with probability (4/5)^5 = 0.33), so the interval reaches above zero and averages about 1/5
+    x = [0.0, 0.0, 0.0, 0.0, 1.0]
+    mean, low, high = bootstrap_ci(x, n_boot=2000, seed=1)
+    assert mean == pytest.approx(0.2)
+    assert low == 0.0 and high >= 0.6  # P(mean >= 0.6) = P(at least 3 of 5 draws hit it) = 0.058 > 2.5%
+    assert bootstrap_ci(x[::-1], n_boot=2000, seed=1)[2] >= 0.6  # and the first value too
+
+
+def test_stratified_hand_case_constant_groups_of_different_sizes() -> None:
+    from sfw_rl.stats import stratified_bootstrap_ci
+
+    # every resample of a constant group has that constant as its mean, so the mean of group means is
+    # always (10 + 0) / 2 = 5: a degenerate interval [5, 5]. Pooling the 10 runs would give mean 1.
+    mean, low, high = stratified_bootstrap_ci([[10.0], [0.0] * 9], n_boot=300, seed=2)
+    assert (mean, low, high) == pytest.approx((5.0, 5.0, 5.0), abs=1e-12)
+
+
+def test_stratified_hand_case_one_group_varies() -> None:
+    from sfw_rl.stats import stratified_bootstrap_ci
+
+    # group A constant 2; group B = {0, 1}: its resampled mean is 0, 0.5, 1 with probability 1/4, 1/2, 1/4,
+    # so the mean of group means is 1, 1.25, 1.5; the 2.5% and 97.5% quantiles are 1 and 1.5
+    mean, low, high = stratified_bootstrap_ci([[2.0, 2.0, 2.0], [0.0, 1.0]], n_boot=4000, seed=5)
+    assert mean == pytest.approx(1.25)  # pooled runs would give 7 / 5 = 1.4
+    assert (low, high) == pytest.approx((1.0, 1.5), abs=1e-12)
+
+
+def test_stratified_interval_resamples_within_groups_only() -> None:
+    from sfw_rl.stats import stratified_bootstrap_ci
+
+    # two groups far apart: resampling the pooled runs would mix them and vary the mean of group means by
+    # a lot; within groups the spread is that of each group's own mean
+    a = np.random.default_rng(3).normal(0.0, 0.1, size=20)
+    b = np.random.default_rng(4).normal(100.0, 0.1, size=5)
+    n_boot = 500
+    rng = np.random.default_rng(9)
+    ma = a[rng.integers(0, a.size, size=(n_boot, a.size))].mean(axis=1)  # groups in order, one rng
+    mb = b[rng.integers(0, b.size, size=(n_boot, b.size))].mean(axis=1)
+    means = np.sort((ma + mb) / 2)
+    mean, low, high = stratified_bootstrap_ci([a, b], n_boot=n_boot, seed=9)
+    assert mean == pytest.approx((a.mean() + b.mean()) / 2)
+    assert (low, high) == pytest.approx((_quantile(means, 0.025), _quantile(means, 0.975)), abs=1e-12)
+    assert high - low < 0.2
