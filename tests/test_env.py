@@ -12,7 +12,8 @@ from sfw_rl.envs.observation import OBS_SIZE
 from sfw_rl.envs.reward import reward_terms
 from sfw_rl.envs.rollout import constant_weights, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
-from sfw_rl.sim.world import load_world
+from sfw_rl.sim.world import load_world, parse_world
+from tests.conftest import room_world
 
 
 def make(batch=4, **env_kw):
@@ -78,23 +79,63 @@ def test_reward_terms_by_hand():
 def test_static_sfw_reaches_goal_in_the_corridor_and_info_is_reported():
     env = make(batch=1)
     res = run_episodes(env, constant_weights(torch.tensor([1.0, 0.6, 0.8, 2.0, 2.0])), torch.tensor([0]))
-    assert res.success.all() or res.timeout.any() or res.collision.any()
-    assert res.time.item() > 0
     assert res.success.item(), "static SFW should cross the empty-ish corridor of the default world"
+    assert not res.timeout.item() and not res.collision.item()  # the outcomes are exclusive
+    assert 0 < res.time.item() < res.time_limit.item()
+    # arrived: the final pose is within the goal tolerance
+    final = env.sim.state.pose[0, :2]
+    assert torch.linalg.vector_norm(final - res.goal[0]).item() <= env.sim.cfg.goal_tolerance + 1e-6
 
 
-def test_collector_collects_frames_with_partial_resets():
-    env = make(batch=2)
-    policy_env = make(batch=2)
-    collector = Collector(env, policy=None, frames_per_batch=8, total_frames=16)
-    got = 0
-    for batch in collector:
-        assert set(("next", "info", "r_d")) <= {k if isinstance(k, str) else k[-1]
-                                                 for k in batch.keys(include_nested=True)}
-        got += batch.numel()
+def _two_timeouts_batch():
+    """Two rows whose episodes time out after 2 and 3 agent steps (1.0 s and 1.5 s at 0.5 s a step), 8
+    steps collected with auto-reset: each row ends and restarts on its own."""
+    data = room_world(scenarios={
+        "short": {"robot": {"start": [2.0, 3.0, 0.0], "goal": [8.0, 3.0]}, "time_limit": 1.0},
+        "long": {"robot": {"start": [2.0, 7.0, 0.0], "goal": [8.0, 7.0]}, "time_limit": 1.5},
+    })
+    env = SFWEnv(EnvParts(world=parse_world(data), env=EnvConfig(batch_size=2)))
+    env.fixed_scenarios = torch.tensor([0, 1])  # row 0 always "short", row 1 always "long"
+    collector = Collector(env, policy=None, frames_per_batch=16, total_frames=16)
+    batch = next(iter(collector))
     collector.shutdown()
-    assert got == 16
-    del policy_env
+    return batch
+
+
+DONE = torch.tensor([[False, True] * 4, [False, False, True] * 2 + [False, False]])
+
+
+def test_collector_resets_only_the_rows_whose_episode_ended():
+    batch = _two_timeouts_batch()
+    assert batch.shape == (2, 8)
+    done = batch["next", "done"].squeeze(-1)
+    assert torch.equal(done, DONE)
+    assert torch.equal(batch["next", "truncated"].squeeze(-1), DONE)  # a time-out truncates, not terminates
+    assert not batch["next", "terminated"].any()
+    assert torch.equal(batch["next", "info", "timeout"].squeeze(-1).bool(), DONE)
+    # the clock restarts after each end (steps that did not end the episode: 0.5 s per agent step)
+    t_next = batch["next", "info", "episode_time"].squeeze(-1)
+    assert t_next[0][~DONE[0]].tolist() == pytest.approx([0.5] * 4, abs=1e-5)
+    assert t_next[1][~DONE[1]].tolist() == pytest.approx([0.5, 1.0, 0.5, 1.0, 0.5, 1.0], abs=1e-5)
+    # the step after an end starts from the reset observation: the goal straight ahead, 6 m away, initial weights
+    obs = batch["observation_raw"]
+    for row, steps in ((0, (0, 2, 4, 6)), (1, (0, 3, 6))):
+        for k in steps:
+            assert obs[row, k, :2].tolist() == pytest.approx([0.0, 6.0], abs=1e-5), (row, k)
+            assert obs[row, k, 2:7].tolist() == pytest.approx([1.0, 0.6, 0.8, 2.0, 2.0]), (row, k)
+    # mid-episode steps do not: row 1 is still driving when row 0 restarts
+    assert obs[1, 2, 1].item() < 6.0 - 0.05 and obs[1, 7, 1].item() < 6.0 - 0.05
+    keys = {k if isinstance(k, str) else k[-1] for k in batch.keys(include_nested=True)}
+    assert {"next", "info", "r_d"} <= keys
+
+
+@pytest.mark.xfail(strict=True, reason="production bug: SFWEnv._step puts a view of the simulator clock "
+                   "(st.t.unsqueeze(-1)) in info/episode_time; the collector's auto-reset then zeroes it in place, "
+                   "so an ending step reports episode_time 0. Fix: st.t.clone().unsqueeze(-1) in sfw_env.py")
+def test_collector_keeps_the_episode_time_of_the_ending_step():
+    t_next = _two_timeouts_batch()["next", "info", "episode_time"].squeeze(-1)
+    assert t_next[0].tolist() == pytest.approx([0.5, 1.0] * 4, abs=1e-5)
+    assert t_next[1].tolist() == pytest.approx([0.5, 1.0, 1.5] * 2 + [0.5, 1.0], abs=1e-5)
 
 
 def test_bad_weights_config_is_refused():

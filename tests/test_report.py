@@ -1,0 +1,216 @@
+"""The evaluation report, the sweep summary and the policy loader, on small hand-made inputs.
+
+Expected table cells are means of the runs written out below by hand, not recomputed with report code.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from types import SimpleNamespace
+
+import pytest
+import torch
+import yaml
+from torchrl.data import Bounded
+
+from sfw_rl.agent.config import SACConfig
+from sfw_rl.agent.sac import make_actor
+from sfw_rl.checkpoint import CheckpointError, save_checkpoint
+from sfw_rl.metrics import METRIC_KEYS
+from sfw_rl.policy_io import load_policy
+from sfw_rl.report import write_report
+from sfw_rl.sweep_summary import main as sweep_main
+from sfw_rl.sweep_summary import rank
+
+# ------------------------------------------------------------------ report
+
+# runs: (episode, method, success, path_length, time_to_goal, proxemics_intimate, min_dist_people)
+RUNS = [
+    ("crossing", "sfw", True, 8.0, 20.0, 10.0, 0.9),
+    ("crossing", "sfw", True, 9.0, 22.0, 0.0, 1.1),
+    ("crossing", "sfw", False, 3.0, math.nan, 50.0, 0.1),
+    ("crossing", "dwa", False, 2.0, math.nan, 40.0, 0.0),
+    ("crossing", "dwa", False, 4.0, math.nan, 60.0, 0.2),
+    ("crossing", "dwa", False, 6.0, math.nan, 20.0, 0.3),
+    ("passing", "sfw", True, 5.0, 12.0, 0.0, 1.5),
+    ("passing", "sfw", False, 1.0, math.nan, 30.0, 0.4),
+    ("passing", "sfw", False, 6.0, math.nan, 0.0, 1.3),
+    ("passing", "dwa", True, 4.0, 9.0, 25.0, 0.5),
+    ("passing", "dwa", True, 4.5, 10.0, 5.0, 0.7),
+    ("passing", "dwa", False, 1.5, math.nan, 90.0, 0.05),
+]
+
+
+def _results():
+    n = len(RUNS)
+    metrics = {k: torch.zeros(n, dtype=torch.float64) for k in METRIC_KEYS}
+    for i, (_, _, ok, pl, ttg, intimate, dmin) in enumerate(RUNS):
+        metrics["success"][i] = float(ok)
+        metrics["path_length"][i] = pl
+        metrics["time_to_goal"][i] = ttg
+        metrics["proxemics_intimate"][i] = intimate
+        metrics["min_dist_people"][i] = dmin
+    success = torch.tensor([r[2] for r in RUNS])
+    batch = SimpleNamespace(success=success, collision=~success, timeout=torch.zeros(n, dtype=torch.bool))
+    return [SimpleNamespace(world="w", names=[r[0] for r in RUNS], methods=[r[1] for r in RUNS],
+                            runs=[i % 3 for i in range(n)], batch=batch, metrics=metrics)]
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    cfg = SimpleNamespace(suite_name="hand", runs=3, n_boot=200, seed=0, plots=False, plot_episodes=None)
+    summary = write_report(cfg, _results(), out, elapsed=1.0)
+    table = {(r["episode"], r["method"]): r for r in csv.DictReader(open(out / "table.csv"))}
+    return out, summary, table
+
+
+def test_table_cells_are_means_of_their_runs(report):
+    _, _, table = report
+    sfw_crossing = table[("crossing", "sfw")]
+    assert float(sfw_crossing["runs"]) == 3
+    assert float(sfw_crossing["Success %"]) == pytest.approx(100 * 2 / 3)
+    assert float(sfw_crossing["PL [m]"]) == pytest.approx((8.0 + 9.0) / 2)  # successful runs only
+    assert float(sfw_crossing["Time [s]"]) == pytest.approx((20.0 + 22.0) / 2)
+    assert float(sfw_crossing["intimate %"]) == pytest.approx((10.0 + 0.0 + 50.0) / 3)  # all runs
+    assert float(sfw_crossing["min dist [m]"]) == pytest.approx((0.9 + 1.1 + 0.1) / 3)
+    dwa_passing = table[("passing", "dwa")]
+    assert float(dwa_passing["Success %"]) == pytest.approx(100 * 2 / 3)
+    assert float(dwa_passing["PL [m]"]) == pytest.approx(4.25)
+    assert float(dwa_passing["intimate %"]) == pytest.approx(40.0)
+    # no successful run: success-only cells are undefined, the others still averaged
+    dwa_crossing = table[("crossing", "dwa")]
+    assert float(dwa_crossing["Success %"]) == 0.0
+    assert math.isnan(float(dwa_crossing["PL [m]"])) and math.isnan(float(dwa_crossing["Time [s]"]))
+    assert float(dwa_crossing["intimate %"]) == pytest.approx(40.0)
+
+
+def test_average_row_is_the_mean_of_episode_cells_with_an_interval(report):
+    _, summary, table = report
+    sfw = table[("average", "sfw")]
+    # the mean over episodes of each episode's cell, not the mean over pooled runs: sfw succeeds twice in
+    # "crossing" and once in "passing", so pooling the successful runs would give (8 + 9 + 5) / 3 = 7.33
+    assert float(sfw["Success %"]) == pytest.approx((100 * 2 / 3 + 100 * 1 / 3) / 2)
+    assert float(sfw["PL [m]"]) == pytest.approx((8.5 + 5.0) / 2)
+    assert float(sfw["Time [s]"]) == pytest.approx((21.0 + 12.0) / 2)  # pooled: 18
+    assert float(sfw["intimate %"]) == pytest.approx((20.0 + 10.0) / 2)
+    assert float(sfw["min dist [m]"]) == pytest.approx(((0.9 + 1.1 + 0.1) / 3 + (1.5 + 0.4 + 1.3) / 3) / 2)
+    dwa = table[("average", "dwa")]
+    assert float(dwa["PL [m]"]) == pytest.approx(4.25)  # an episode without success is left out
+    assert float(dwa["Time [s]"]) == pytest.approx(9.5)
+    assert float(dwa["Success %"]) == pytest.approx((0.0 + 100 * 2 / 3) / 2)
+    for row in (sfw, dwa):
+        for title in ("Success %", "PL [m]", "intimate %"):
+            assert float(row[f"{title} ci_low"]) <= float(row[title]) <= float(row[f"{title} ci_high"])
+    assert summary["average"]["sfw"]["PL [m]"] == pytest.approx(6.75)
+    assert summary["methods"] == ["sfw", "dwa"] and summary["episodes"] == ["crossing", "passing"]
+
+
+def test_markdown_and_runs_csv(report):
+    out, _, _ = report
+    md = (out / "table.md").read_text()
+    assert "| crossing | sfw | 66.67 | 21.00 | 8.50 |" in md
+    assert "| crossing | dwa | 0.00 | - | - |" in md  # undefined success-only cells print as '-'
+    assert "| **average** | **sfw** | 50.00 [" in md
+    runs = list(csv.DictReader(open(out / "runs.csv")))
+    assert len(runs) == len(RUNS)
+    assert [float(r["path_length"]) for r in runs] == [r[3] for r in RUNS]
+    assert [r["success"] for r in runs] == [str(r[2]) for r in RUNS]
+
+
+# ------------------------------------------------------------------ sweep summary
+
+
+def _job(root, name, weights, success, time_s):
+    folder = root / name
+    (folder / ".hydra").mkdir(parents=True)
+    (folder / ".hydra" / "config.yaml").write_text(yaml.safe_dump({"planner": {"weights": weights}}))
+    row = {"Success %": success, "Time [s]": time_s}
+    (folder / "summary.json").write_text(json.dumps({"average": {"sfw": row}}))
+
+
+def test_sweep_summary_ranks_by_success_then_time(tmp_path, capsys):
+    _job(tmp_path, "0", [1, 0.6, 0.8, 2, 2], 50.0, 20.0)
+    _job(tmp_path, "1", [1, 0.6, 0.8, 2, 3], 75.0, 30.0)
+    _job(tmp_path, "2", [1, 0.6, 0.8, 2, 1], 75.0, 25.0)
+    _job(tmp_path, "3", [1, 0.6, 0.8, 2, 0], 0.0, math.nan)  # no success: time undefined, ranks last
+    (tmp_path / "unfinished").mkdir()
+    (tmp_path / "unfinished" / "summary.json").write_text("{}")  # no .hydra config: skipped
+    jobs = rank(tmp_path)
+    assert [j["weights"][4] for j in jobs] == [1, 3, 2, 0]
+    assert jobs[-1]["time"] == math.inf
+    assert sweep_main([str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "best: static_best=[1,0.6,0.8,2,1]" in out
+    assert "| [1, 0.6, 0.8, 2, 1] | 75.0 | 25.0 |" in out
+
+
+def test_sweep_summary_refuses_bad_folders(tmp_path, capsys):
+    assert sweep_main([]) == 2
+    assert sweep_main([str(tmp_path / "missing")]) == 2
+    assert sweep_main([str(tmp_path)]) == 2
+    assert "no finished evaluation jobs" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ policy loader
+
+LOW, HIGH = [0.1, 0.1, 0.1, 0.5, 0.5], [1.5, 1.0, 1.0, 3.0, 3.0]
+
+
+def _config(hidden=(16, 8), people=4, sectors=36) -> str:
+    return yaml.safe_dump({"agent": {"hidden": list(hidden)}, "weights": {"low": LOW, "high": HIGH},
+                           "env": {"people_observed": people}, "sim": {"lidar": {"sectors": sectors}}})
+
+
+def _actor(hidden=(16, 8)):
+    torch.manual_seed(3)
+    spec = Bounded(low=torch.tensor(LOW), high=torch.tensor(HIGH), shape=(5,))
+    return make_actor(59, spec, SACConfig(hidden=list(hidden)))
+
+
+def _loc(actor, obs):
+    from sfw_rl.agent.sac import actor_net
+
+    return actor_net(actor)(obs)[0]
+
+
+def test_policy_round_trips_through_a_checkpoint(tmp_path):
+    actor = _actor()
+    run = tmp_path / "run"
+    save_checkpoint(run / "checkpoints", {"actor": actor.state_dict()}, _config(), frames=123)
+    obs = torch.randn(7, 59, generator=torch.Generator().manual_seed(0))
+    for path in (run, run / "checkpoints", run / "checkpoints" / "latest.pt"):
+        loaded = load_policy(path)
+        assert not loaded.training
+        assert torch.equal(_loc(loaded, obs), _loc(actor, obs))
+        for (k, a), (k2, b) in zip(actor.state_dict().items(), loaded.state_dict().items(), strict=True):
+            assert k == k2 and torch.equal(a, b)
+    low, high = loaded.spec["action"].space.low, loaded.spec["action"].space.high
+    assert low.tolist() == pytest.approx(LOW) and high.tolist() == pytest.approx(HIGH)
+
+
+@pytest.mark.parametrize(("config", "state", "message"), [
+    (_config(hidden=(32, 8)), "actor", "does not match the SFW-SAC actor"),  # other layer sizes
+    (_config(people=3), "actor", "does not match the SFW-SAC actor"),  # other observation size
+    ("agent: {}\n", "actor", "does not match the SFW-SAC actor"),  # config without the keys
+    (_config(), "critic", "does not match the SFW-SAC actor"),  # no actor in the state
+])
+def test_mismatched_checkpoint_gives_one_line_error(tmp_path, config, state, message):
+    save_checkpoint(tmp_path, {state: _actor().state_dict()}, config, frames=1)
+    with pytest.raises(CheckpointError, match=message) as err:
+        load_policy(tmp_path)
+    assert "\n" not in str(err.value) and str(tmp_path) in str(err.value)
+
+
+def test_corrupt_or_missing_checkpoint_gives_one_line_error(tmp_path):
+    with pytest.raises(CheckpointError, match="no checkpoint found"):
+        load_policy(tmp_path)
+    (tmp_path / "latest.pt").write_bytes(b"PK\x03\x04 this is not a zip file" * 10)
+    with pytest.raises(CheckpointError, match="corrupt or unreadable") as err:
+        load_policy(tmp_path)
+    assert "\n" not in str(err.value)
+    torch.save({"something": 1}, tmp_path / "latest.pt")
+    with pytest.raises(CheckpointError, match="not an sfw_rl checkpoint"):
+        load_policy(tmp_path)
