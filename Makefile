@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: train test lint bench clean-venv
+.PHONY: train test lint bench mutation clean-venv
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -23,6 +23,17 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m sfw_rl.bench all
+
+# Mutation check of the core modules ([tool.mutmut] in pyproject.toml): mutates sim/sfm, planner/sfw,
+# envs/reward, envs/observation, metrics, stats and checkpoint, runs the fast hand-checked tests against each
+# mutant and prints the survivors. Not part of `make test` (tens of minutes on 2 cores). One module:
+# make mutation MUTANTS='sfw_rl.envs.reward*'   (mutmut show <name> prints a survivor's diff)
+MUTATION_JOBS ?= 2
+MUTANTS ?=
+mutation: $(STAMP)
+	$(BIN)/mutmut run --max-children $(MUTATION_JOBS) $(MUTANTS) || true
+	@echo "surviving mutants (mutmut show <name> for the diff):"
+	$(BIN)/mutmut results
 
 clean-venv:
 	rm -rf $(VENV)

@@ -1,12 +1,52 @@
 """The evaluation app: single-scenario runs, the table, reproducibility, bad input."""
 
 import csv
+import math
 import os
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def _mean(xs):
+    xs = [x for x in xs if not math.isnan(x)]
+    return sum(xs) / len(xs) if xs else math.nan
+
+
+def check_table_against_runs(out: Path) -> None:
+    """Every cell of table.csv is the mean of its runs in runs.csv (success-only columns over successful
+    runs), computed here from the CSV; the average row is the mean of the episode cells."""
+    runs = list(csv.DictReader(open(out / "runs.csv")))
+    table = list(csv.DictReader(open(out / "table.csv")))
+    columns = {"Success %": None, "Time [s]": "time_to_goal", "PL [m]": "path_length", "v_avg [m/s]": "avg_speed",
+               "SW_step": "sw_step", "intimate %": "proxemics_intimate", "person coll.": "person_collisions",
+               "min dist [m]": "min_dist_people"}
+    success_only = {"Time [s]", "PL [m]", "v_avg [m/s]", "SW_step"}
+    cells = {}
+    for row in table:
+        if row["episode"] == "average":
+            continue
+        sel = [r for r in runs if r["episode"] == row["episode"] and r["method"] == row["method"]]
+        assert int(row["runs"]) == len(sel) > 0
+        for title, key in columns.items():
+            if key is None:
+                want = 100.0 * _mean([float(r["success"] == "True") for r in sel])
+            else:
+                want = _mean([float(r[key]) for r in sel if r["success"] == "True" or title not in success_only])
+            got = float(row[title])
+            assert (math.isnan(got) and math.isnan(want)) or got == pytest.approx(want, rel=1e-6, abs=1e-9), \
+                (row["episode"], row["method"], title, got, want)
+            cells.setdefault((row["method"], title), []).append(got)
+    for row in table:
+        if row["episode"] == "average":
+            for title in columns:
+                want = _mean(cells[(row["method"], title)])
+                got = float(row[title])
+                assert (math.isnan(got) and math.isnan(want)) or got == pytest.approx(want, rel=1e-6), title
 
 
 def run_eval(tmp_path: Path, *overrides: str, timeout: int = 300) -> subprocess.CompletedProcess:
@@ -24,6 +64,9 @@ def test_single_scenario_with_sfw_and_dwa(tmp_path):
         rows = list(csv.DictReader(open(out / "runs.csv")))
         assert len(rows) == 1 and rows[0]["episode"] == "crossing"
         assert float(rows[0]["path_length"]) > 0
+        # exactly one outcome per run
+        assert sum(rows[0][k] == "True" for k in ("success", "collision", "timeout")) <= 1
+        check_table_against_runs(out)
 
 
 def test_same_seed_same_table_and_plots(tmp_path):
@@ -35,6 +78,9 @@ def test_same_seed_same_table_and_plots(tmp_path):
         assert r.returncode == 0, r.stderr[-3000:]
         text = (out / "table.csv").read_text()
         tables.append(text)
+        check_table_against_runs(out)
+        runs = list(csv.DictReader(open(out / "runs.csv")))
+        assert sorted((r["method"], r["run"]) for r in runs) == [("dwa", "0"), ("dwa", "1"), ("sfw", "0"), ("sfw", "1")]
         assert (out / "proxemics.png").stat().st_size > 1000
         assert list(out.glob("traj_*.png"))
     assert tables[0] == tables[1]

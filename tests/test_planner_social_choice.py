@@ -45,8 +45,8 @@ def planner_config() -> PlannerConfig:
         obstacle_mode="mean", sfm_goal_weight=2.0, sfm_obstacle_weight=10.0, sfm_people_weight=A,
         weights=[1.0, 0.6, 0.8, 2.0, 2.0], tie_eps=1e-5, compile=False)
     # settings other work may add: keep this case on the static-map costmap and the plain collision test
-    for name, value in (("costmap", "static"), ("collision_margin", 0.0), ("people_margin", 0.0),
-                        ("wall_margin", 0.0)):
+    for name, value in (("costmap", "static"), ("person_margin", 0.0), ("wall_margin", 0.0), ("safety_margin", 0.0),
+                        ("predict_standing", False), ("recovery", False)):
         if hasattr(cfg, name):
             setattr(cfg, name, value)
     return cfg
