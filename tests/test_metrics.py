@@ -403,3 +403,43 @@ def test_cuda_matches_cpu() -> None:
         },
     )
     _assert_same({k: val.cpu() for k, val in compute_metrics(on_gpu).items()}, compute_metrics(traj))
+
+
+def test_social_work_from_trajectories_in_a_turned_frame_with_masked_points_and_padding() -> None:
+    # the reference case turned by +90 degrees: robot heading +y at 0.5 m/s, the person at (-0.3, 2) walking
+    # -y, obstacle points (-1, 0) and (-1, 1). Forces are frame-free, so the work is the reference's 1.60877.
+    # A masked-out point right next to the robot must not count; the second step is padding (0).
+    t = 2
+    traj = make_traj([[0.0, 0.0]] * t, yaw=[math.pi / 2] * t, v=[0.5] * t,
+                     people_xy=torch.tensor([[[-0.3, 2.0]]] * t))
+    traj = dataclasses.replace(traj, people_vel=torch.tensor([[[[0.0, -1.0]]] * t]),
+                               valid=torch.tensor([[True, False]]))
+    points = torch.tensor([[-1.0, 0.0], [-1.0, 1.0], [0.0, 0.45]]).expand(1, t, 3, 2)
+    mask = torch.tensor([True, True, False]).expand(1, t, 3)
+    work = social_work_from_trajectories(traj, points, mask, SFMParams())
+    assert work.shape == (1, 2)
+    assert work[0, 0].item() == pytest.approx(1.60877, abs=1e-4)
+    assert work[0, 1].item() == 0.0
+
+
+def test_aggregate_averages_in_double_precision() -> None:
+    # float32 per-episode values; the mean is taken in float64 (a float32 mean is off by ~1e-8 here)
+    values = torch.tensor([0.1, 0.2, 0.7, 1e4, 3.3], dtype=torch.float32)
+    want = sum(float(v) for v in values) / 5
+    got = aggregate({"success": torch.ones(5), "path_length": values}, success_only_keys=())["path_length"]
+    assert got == want or abs(got - want) < 1e-12
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"valid": torch.ones(4, dtype=torch.bool)}, r"Trajectories.valid: expected \[N,T\], got \(4,\)"),
+    ({"goal": torch.zeros(2)}, r"Trajectories.goal: expected shape \(1, 2\), got \(2,\)"),
+    ({"people_pos": torch.zeros(1, 4, 2)}, r"Trajectories.people_pos: expected shape \(1, 4, -1, 2\), got \(1, 4, 2\)"),
+    ({"social_work": torch.zeros(1, 3)}, r"Trajectories.social_work: expected shape \(1, 4\), got \(1, 3\)"),
+    ({"dt": 0.0}, r"Trajectories.dt: must be > 0, got 0.0"),
+    ({"dt": -0.5}, r"Trajectories.dt: must be > 0, got -0.5"),
+])
+def test_trajectories_refuse_wrong_shapes_naming_the_field(change, message) -> None:
+    traj = make_traj([[0.0, 0.0]] * 4, people_xy=person_at_gaps([1.0] * 4))
+    fields = {f.name: getattr(traj, f.name) for f in dataclasses.fields(traj)}
+    with pytest.raises(ValueError, match=message):
+        Trajectories(**(fields | change))

@@ -135,3 +135,27 @@ def test_env_observation_with_a_person_in_range_at_reset():
     assert norm[8].item() == approx(math.sqrt(5.0) / 5.0 * 2 - 1)
     assert norm[23].item() == approx(2.0 / 3.0 * 2 - 1, abs=1e-3)  # 1/3, not 2/3 as a [0, 1] scaling gives
     assert norm[23 + 18].item() == approx(1.0)
+
+
+def test_range_edge_and_three_slots():
+    # a person exactly 5 m away (3-4-5) is outside the range: "within 5 m" is strict, so the slot is padding.
+    # With K = 3 slots the layout is 2 + 5 + 12 + sectors and normalisation follows it.
+    pose = torch.tensor([[0.0, 0.0, 0.0]])
+    people = torch.tensor([[[3.0, 4.0], [0.0, -2.0], [1.0, 0.0], [-3.0, 3.0]]])
+    vel = torch.tensor([[[0.3, 0.0], [0.6, 0.0], [0.0, 0.0], [0.0, 0.9]]])
+    mask = torch.ones(1, 4, dtype=torch.bool)
+    sectors = torch.full((1, 36), 1.5)
+    raw = observe(pose, torch.tensor([[0.0, 4.0]]), torch.tensor([WEIGHTS]), people, vel, mask, sectors, 3, RANGE)
+    assert raw.shape == (1, 2 + 5 + 12 + 36)
+    assert raw[0, 7:19].tolist() == approx([0.0, 1.0, 0.0, 0.0,  # 1 m ahead, standing: speed 0
+                                            -math.pi / 2, 2.0, 0.6, 0.0,  # 2 m right, walking +x
+                                            3 * math.pi / 4, math.sqrt(18), 0.9, math.pi / 2])  # back left, walking +y
+    edge = observe(pose, torch.tensor([[0.0, 4.0]]), torch.tensor([WEIGHTS]), people[:, :1], vel[:, :1], mask[:, :1],
+                   sectors, 3, RANGE)
+    assert edge[0, 7:19].tolist() == approx([0.0, 5.0, 0.0, 0.0] * 3)
+    low, high = torch.tensor([0.0] * 5), torch.tensor([4.0] * 5)
+    n = normalise(raw, low, high, 3, RANGE, lidar_range=3.0, goal_scale=20.0)
+    assert n.shape == raw.shape
+    assert n[0, 7:19].tolist() == approx([0.0, -0.6, 0.0, 0.0, -0.5, -0.2, 0.4, 0.0,
+                                          0.75, math.sqrt(18) / 5 * 2 - 1, 0.6, 0.5])
+    assert n[0, 19:].tolist() == approx([0.0] * 36)

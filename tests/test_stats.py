@@ -136,3 +136,45 @@ def test_stratified_interval_resamples_within_groups_only() -> None:
     assert mean == pytest.approx((a.mean() + b.mean()) / 2)
     assert (low, high) == pytest.approx((_quantile(means, 0.025), _quantile(means, 0.975)), abs=1e-12)
     assert high - low < 0.2
+
+
+# ------------------------------------------------------------------ defaults, validation, input types
+
+
+def test_defaults_are_1000_resamples_seed_0_and_95_percent() -> None:
+    from sfw_rl.stats import stratified_bootstrap_ci
+
+    x = np.array([0.5, 2.0, 1.0, 4.0, 0.0, 3.5])
+    idx = np.random.default_rng(0).integers(0, len(x), size=(1000, len(x)))
+    means = np.sort(x[idx].mean(axis=1))
+    want = (x.mean(), _quantile(means, 0.025), _quantile(means, 0.975))
+    assert bootstrap_ci(x) == pytest.approx(want, abs=1e-12)
+    assert stratified_bootstrap_ci([x]) == pytest.approx(want, abs=1e-12)  # one group: the plain bootstrap
+
+
+@pytest.mark.parametrize("name", ["bootstrap_ci", "stratified_bootstrap_ci"])
+def test_argument_checks(name) -> None:
+    import sfw_rl.stats as stats
+
+    f = getattr(stats, name)
+    data = [1.0, 2.0, 4.0] if name == "bootstrap_ci" else [[1.0, 2.0, 4.0]]
+    mean, low, high = f(data, n_boot=1)  # one resample is allowed: a degenerate interval
+    assert mean == pytest.approx(7 / 3) and low == high
+    with pytest.raises(ValueError, match=rf"{name}: n_boot must be >= 1, got 0"):
+        f(data, n_boot=0)
+    for alpha in (0.0, 1.0, 1.5, -0.1):
+        with pytest.raises(ValueError, match=rf"{name}: alpha must be in \(0, 1\), got {alpha}"):
+            f(data, alpha=alpha)
+
+
+def test_float32_and_grad_inputs_are_computed_in_double() -> None:
+    from sfw_rl.stats import stratified_bootstrap_ci
+
+    x32 = np.array([0.1, 0.7, 0.3, 1e4, 2.2, 0.9], dtype=np.float32)
+    as64 = [float(v) for v in x32]
+    assert bootstrap_ci(x32, n_boot=300, seed=4) == bootstrap_ci(as64, n_boot=300, seed=4)
+    assert stratified_bootstrap_ci([x32, x32[:3]], n_boot=300, seed=4) == \
+        stratified_bootstrap_ci([as64, as64[:3]], n_boot=300, seed=4)
+    t = torch.tensor(as64, dtype=torch.float32, requires_grad=True)  # e.g. straight from a network's output
+    assert bootstrap_ci(t, n_boot=300, seed=4) == bootstrap_ci(x32, n_boot=300, seed=4)
+    assert stratified_bootstrap_ci([t], n_boot=300, seed=4) == stratified_bootstrap_ci([x32], n_boot=300, seed=4)
