@@ -32,17 +32,19 @@ def make_traj(
     goal: tuple[float, float] = (100.0, 100.0),
     dt: float = 0.5,
     time_limit: float = 1000.0,
+    dtype: torch.dtype = torch.float32,
+    radii: tuple[float, float] = (R_ROBOT, R_PERSON),
     **extra: Tensor,
 ) -> Trajectories:
-    """One episode (N=1) of T steps; people_xy [T,P,2] (default: nobody)."""
-    xy = torch.as_tensor(xy, dtype=torch.float32)
+    """One episode (N=1) of T steps; people_xy [T,P,2] (default: nobody); ``radii`` (robot, person)."""
+    f = {"dtype": dtype}
+    xy = torch.as_tensor(xy, **f)
     t = xy.shape[0]
 
     def series(x: list[float] | Tensor | None) -> Tensor:
-        return torch.zeros(t) if x is None else torch.as_tensor(x, dtype=torch.float32)
+        return torch.zeros(t, **f) if x is None else torch.as_tensor(x, **f)
 
-    if people_xy is None:
-        people_xy = torch.zeros(t, 0, 2)
+    people_xy = torch.zeros(t, 0, 2, **f) if people_xy is None else torch.as_tensor(people_xy, **f)
     p = people_xy.shape[1]
     if people_mask is None:
         people_mask = torch.ones(t, p, dtype=torch.bool)
@@ -52,14 +54,14 @@ def make_traj(
         valid=torch.ones(1, t, dtype=torch.bool),
         robot_pose=pose.unsqueeze(0),
         robot_vel=torch.stack([series(v), series(w)], -1).unsqueeze(0),
-        robot_radius=R_ROBOT,
+        robot_radius=radii[0],
         people_pos=people_xy.unsqueeze(0),
-        people_vel=torch.zeros(1, t, p, 2),
+        people_vel=torch.zeros(1, t, p, 2, **f),
         people_mask=people_mask.unsqueeze(0),
-        people_radius=torch.full((1, p), R_PERSON),
-        goal=torch.tensor([goal]),
+        people_radius=torch.full((1, p), radii[1], **f),
+        goal=torch.tensor([goal], **f),
         goal_tolerance=0.2,
-        time_limit=torch.tensor([time_limit]),
+        time_limit=torch.tensor([time_limit], **f),
         **{k: val.unsqueeze(0) for k, val in extra.items()},
     )
 
@@ -443,3 +445,53 @@ def test_trajectories_refuse_wrong_shapes_naming_the_field(change, message) -> N
     fields = {f.name: getattr(traj, f.name) for f in dataclasses.fields(traj)}
     with pytest.raises(ValueError, match=message):
         Trajectories(**(fields | change))
+
+
+# ------------------------------------------------------------------ exact edges and dtypes (float64, zero radii)
+
+
+EXACT = {"dtype": torch.float64, "radii": (0.0, 0.0)}  # float64, zero radii: edge values compare exactly
+
+
+def test_stopped_thresholds_are_strict() -> None:
+    # not moving: |v| < 0.01 and |w| < 0.02; exactly at a threshold counts as moving
+    v = [0.0, 0.01, 0.0, 0.009, 0.0]
+    w = [0.0, 0.0, 0.02, 0.019, -0.02]
+    m = one(make_traj([[0, 0]] * 5, v=v, w=w, dt=0.5, **EXACT))
+    assert m["time_not_moving"] == pytest.approx(2 * 0.5)  # steps 0 and 3
+
+
+def test_contact_below_two_centimetres_only() -> None:
+    people = torch.tensor([[[0.02, 0.0]], [[0.019, 0.0]], [[0.5, 0.0]], [[0.02, 0.0]]], dtype=torch.float64)
+    m = one(make_traj([[0, 0]] * 4, people_xy=people, **EXACT))
+    assert m["person_collisions"] == 1.0  # step 1 only: a gap of exactly 0.02 m is no contact
+
+
+def test_goal_tolerance_and_time_limit_are_inclusive() -> None:
+    # the robot reaches a goal exactly 0.2 m (the tolerance) away at step 4 = 2.0 s = the time limit
+    xy = [[-1.0, 0.0], [-0.7, 0.0], [-0.5, 0.0], [-0.3, 0.0], [0.0, 0.0]]
+    traj = make_traj(xy, goal=(0.2, 0.0), dt=0.5, time_limit=2.0, **EXACT)
+    m = one(traj)
+    assert m["success"] == 1.0 and m["time_to_goal"] == 2.0
+    late = one(dataclasses.replace(traj, time_limit=torch.tensor([1.999], dtype=torch.float64)))
+    assert late["success"] == 0.0 and late["time_to_goal"] == 2.0
+
+
+def test_jerk_divides_by_dt() -> None:
+    # v 0, 0, 1, 1 at dt = 0.5: accelerations 0, 2, 0 m/s^2, jerks 4, -4 m/s^3
+    m = one(make_traj([[0, 0]] * 4, v=[0.0, 0.0, 1.0, 1.0], dt=0.5))
+    assert m["avg_acceleration"] == pytest.approx(2 / 3) and m["avg_jerk"] == pytest.approx(4.0)
+
+
+def test_every_metric_has_the_trajectories_dtype_and_nan_per_episode() -> None:
+    # float64 trajectories with float32 social work and bool wall flags: every metric comes back float64;
+    # one episode sees a person, the other nobody (its distance metrics are NaN, the first one's are not)
+    one_ep = {"people_xy": person_at_gaps([1.0] * 3), "dtype": torch.float64,
+              "social_work": torch.zeros(3, dtype=torch.float32), "wall_collision": torch.zeros(3, dtype=torch.bool)}
+    traj = stack([make_traj([[0, 0]] * 3, **one_ep),
+                  make_traj([[0, 0]] * 3, people_mask=torch.zeros(3, 1, dtype=torch.bool), **one_ep)])
+    m = compute_metrics(traj)
+    for k in METRIC_KEYS:
+        assert m[k].dtype == torch.float64, k
+    assert m["min_dist_people"][0].item() == pytest.approx(1.0) and math.isnan(m["min_dist_people"][1].item())
+    assert math.isnan(m["time_to_goal"][0].item())
