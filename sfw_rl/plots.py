@@ -14,6 +14,7 @@ import numpy as np  # noqa: E402
 
 from sfw_rl.metrics import PROXEMICS_BANDS  # noqa: E402
 from sfw_rl.sim.world import load_world  # noqa: E402
+from sfw_rl.worlds.generator import world_file  # noqa: E402
 
 if TYPE_CHECKING:
     from sfw_rl.evaluate import WorldResult
@@ -43,7 +44,7 @@ def trajectory_plots(results: list[WorldResult], episodes: list[str], out_dir: P
     """One figure per episode: a panel per method with the first run's robot (red) and people (blue)
     paths fading with time, the goal in green, walls in black."""
     for res in results:
-        world = load_world(res.world)
+        world = load_world(world_file(res.world))  # a world evaluated from a file given by path, too
         tr = {k: v.cpu().numpy() for k, v in res.batch.trace.items()}
         valid = res.batch.valid.cpu().numpy()
         methods = list(dict.fromkeys(res.methods))

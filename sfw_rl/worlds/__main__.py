@@ -1,11 +1,15 @@
-"""Command line for worlds: ``python -m sfw_rl.worlds list | show | show-all | sample``.
+"""Command line for worlds: ``python -m sfw_rl.worlds list | show | show-all | sample | import-map | export-map``.
 
     list                                   every world in worlds/ and its scenarios, with descriptions
     show WORLD [SCENARIO] [--out FILE]     PNG of one scenario, or of all the world's scenarios in a grid
     show-all [--out-dir DIR]               PNGs of the paper's 12 test episodes and of both paper worlds
     sample [--n N] [--seed S] [--out FILE] PNG of N generated training scenarios (conf/scenario/train.yaml)
+    import-map MAP.yaml --out WORLD.yaml [--scenarios FILE] [--name N] [--tolerance CELLS]
+                                           a ROS map_server map (YAML + PGM/PNG) as a world file
+    export-map WORLD --out MAP.yaml [--resolution M]
+                                           any world as a map_server map (MAP.yaml + MAP.pgm)
 
-Unknown worlds or scenarios fail with one line on stderr and exit status 2.
+Unknown worlds or scenarios, and bad map files, fail with one line on stderr and exit status 2.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from omegaconf import OmegaConf
 from sfw_rl.sim.world import WORLDS_DIR, WorldError, load_world
 
 from .generator import PAPER_EPISODES, ScenarioGenerator, scenario_config
+from .mapio import export_map, import_map
 from .render import render
 
 DEFAULT_OUT_DIR = Path("outputs/worlds")
@@ -88,8 +93,30 @@ def main(argv: list[str] | None = None) -> int:
     sample.add_argument("--n", type=int, default=9, help="how many scenarios")
     sample.add_argument("--seed", type=int, default=0)
     sample.add_argument("--out", type=Path, default=DEFAULT_OUT_DIR / "generated.png", help="PNG to write")
+    imp = sub.add_parser("import-map", help="write a world file from a ROS map_server map (YAML + PGM/PNG)")
+    imp.add_argument("map", type=Path, help="the map's YAML file (image, resolution, origin, negate, thresholds)")
+    imp.add_argument("--out", type=Path, required=True, help="world file to write, e.g. worlds/<name>.yaml")
+    imp.add_argument("--name", help="world name (default: the output file's stem)")
+    imp.add_argument("--scenarios", type=Path,
+                     help="YAML mapping of scenarios (or a world file) to put in; default: one placeholder")
+    imp.add_argument("--tolerance", type=float, default=1.0, help="wall simplification error, cells")
+    imp.add_argument("--min-free-area", type=float, default=1.0,
+                     help="drop free pockets smaller than this, m^2")
+    exp = sub.add_parser("export-map", help="write a world as a map_server map (YAML + PGM) for nav2/Gazebo")
+    exp.add_argument("world", help="world name (worlds/<name>.yaml) or path to a world file")
+    exp.add_argument("--out", type=Path, required=True, help="map YAML to write (the PGM goes beside it)")
+    exp.add_argument("--resolution", type=float, default=0.05, help="metres per cell")
     args = parser.parse_args(argv)
     try:
+        if args.command == "import-map":
+            print(import_map(args.map, args.out, args.name, args.tolerance, args.min_free_area,
+                             scenarios=args.scenarios))
+            return 0
+        if args.command == "export-map":
+            if not args.resolution > 0:
+                raise WorldError(f"--resolution: must be > 0, got {args.resolution:g}")
+            print(*export_map(load_world(args.world), args.out, args.resolution), sep="\n")
+            return 0
         if args.command == "list":
             return _list()
         if args.command == "show":

@@ -793,12 +793,30 @@ def scenario_config(cfg: ScenarioConfig | DictConfig | dict[str, Any]) -> Scenar
     return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(ScenarioConfig), cfg))  # type: ignore[return-value]
 
 
+# world name -> the file :func:`resolve_scenarios` loaded it from in this process, so that whoever reports on
+# a run later (the evaluation's trajectory plots) finds a world given by path, not only those in worlds/
+_WORLD_FILES: dict[str, Any] = {}
+
+
+def _load(name_or_path: str, robot_radius: float) -> World:
+    world = load_world(name_or_path, robot_radius)
+    if world.path is not None:
+        _WORLD_FILES[world.name] = world.path
+    return world
+
+
+def world_file(name: str) -> Any:
+    """Where the world called ``name`` came from (a path, for one that :func:`resolve_scenarios` loaded from
+    a file), else ``name`` itself; ``load_world(world_file(name))`` loads it again either way."""
+    return _WORLD_FILES.get(name, name)
+
+
 def resolve_scenarios(cfg: ScenarioConfig | DictConfig | dict[str, Any],
                       robot_radius: float = DEFAULT_ROBOT_RADIUS) -> list[tuple[World, list[Scenario]]]:
     """The scenario set a ``scenario`` config names, grouped by world (one simulator per world)."""
     cfg = scenario_config(cfg)
     if cfg.source == "generator":
-        world = load_world(cfg.world, robot_radius)
+        world = _load(cfg.world, robot_radius)
         gen = ScenarioGenerator(world, cfg.generator, robot_radius)
         scenarios = gen.sample(cfg.num_scenarios, cfg.seed)
         if cfg.include_world_scenarios:
@@ -807,12 +825,12 @@ def resolve_scenarios(cfg: ScenarioConfig | DictConfig | dict[str, Any],
     if cfg.source != "named":
         raise ValueError(f"scenario.source: expected 'generator' or 'named', got {cfg.source!r}")
     if not cfg.episodes:
-        world = load_world(cfg.world, robot_radius)
+        world = _load(cfg.world, robot_radius)
         return [(world, list(world.scenarios.values()))]
     groups: dict[str, tuple[World, list[Scenario]]] = {}
     for ref in cfg.episodes:
         if ref.world not in groups:
-            groups[ref.world] = (load_world(ref.world, robot_radius), [])
+            groups[ref.world] = (_load(ref.world, robot_radius), [])
         world, chosen = groups[ref.world]
         chosen.append(world.scenario(ref.scenario))
     return list(groups.values())
