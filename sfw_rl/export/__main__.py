@@ -1,0 +1,42 @@
+"""``python -m sfw_rl.export checkpoint=<run folder | checkpoints/ | .pt> format=onnx|torchscript``.
+
+Writes ``policy.onnx`` (or ``policy.pt``), the sidecar ``policy.json`` and ``nav2/{sfw,dwa,static_best}.yaml``
+to ``out_dir`` (default: the run folder, ``outputs/export/<time>``), then checks the exported file against
+the torch actor on ``check`` random raw observations and prints the largest difference. Bad input fails with
+one line on stderr and exit status 2, like the other apps.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import hydra
+from hydra.core.config_store import ConfigStore
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig, OmegaConf
+
+from sfw_rl.checkpoint import CheckpointError
+
+from .exporter import ExportConfig, export
+from .runtime import ExportError
+
+ConfigStore.instance().store(name="export_schema", node=ExportConfig)
+
+
+@hydra.main(version_base="1.3", config_path="../../conf", config_name="export")
+def main(dcfg: DictConfig) -> None:
+    cfg: ExportConfig = OmegaConf.to_object(dcfg)  # type: ignore[assignment]
+    try:
+        cfg.validate()
+        out = Path(cfg.out_dir) if cfg.out_dir else Path(HydraConfig.get().runtime.output_dir)
+        summary = export(cfg, out)
+    except (ValueError, CheckpointError, ExportError, KeyError) as e:
+        print(f"export: {e}", file=sys.stderr)
+        sys.exit(2)
+    print(json.dumps(summary, indent=1))
+
+
+if __name__ == "__main__":
+    main()
