@@ -4,6 +4,7 @@ scenarios for the first world, the ``scenario`` config group's schema, and PNG r
 ``python -m sfw_rl.worlds --help`` lists, renders and checks them; ``docs/worlds.md`` describes them.
 """
 
+from .crowd import CrowdConfig, CrowdGenerator
 from .generator import (
     PAPER_EPISODES,
     EpisodeRef,
@@ -19,6 +20,8 @@ from .generator import (
 )
 
 __all__ = [
+    "CrowdConfig",
+    "CrowdGenerator",
     "PAPER_EPISODES",
     "EpisodeRef",
     "GeneratorConfig",

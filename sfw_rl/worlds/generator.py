@@ -40,6 +40,8 @@ from sfw_rl.sim.world import (
     load_world,
 )
 
+from .crowd import CrowdConfig, CrowdGenerator
+
 PATTERNS = ("passing", "overtaking", "crossing", "standing")
 # The paper's twelve test episodes: 1-6 in its training world, 7-12 in the unseen one.
 PAPER_EPISODES: tuple[tuple[str, str], ...] = tuple(
@@ -136,7 +138,8 @@ class ScenarioConfig:
 
     ``source: generator`` draws ``num_scenarios`` scenarios in ``world`` with ``generator`` (plus the world's
     hand-made scenarios that are not held out, when ``include_world_scenarios``); ``source: named`` uses the
-    ``episodes`` listed, or every scenario of ``world`` when the list is empty.
+    ``episodes`` listed, or every scenario of ``world`` when the list is empty; ``source: crowd`` draws
+    ``num_scenarios`` circle- or square-crossing scenarios (``crowd``, :mod:`sfw_rl.worlds.crowd`) in ``world``.
     """
 
     source: str = "generator"
@@ -146,6 +149,7 @@ class ScenarioConfig:
     seed: int = 0
     include_world_scenarios: bool = True
     generator: GeneratorConfig = field(default_factory=GeneratorConfig)
+    crowd: CrowdConfig = field(default_factory=CrowdConfig)
 
 
 def _check_config(cfg: GeneratorConfig) -> None:
@@ -822,8 +826,11 @@ def resolve_scenarios(cfg: ScenarioConfig | DictConfig | dict[str, Any],
         if cfg.include_world_scenarios:
             scenarios += [s for name, s in world.scenarios.items() if name not in cfg.generator.holdout]
         return [(world, scenarios)]
+    if cfg.source == "crowd":
+        world = _load(cfg.world, robot_radius)
+        return [(world, CrowdGenerator(world, cfg.crowd, robot_radius).sample(cfg.num_scenarios, cfg.seed))]
     if cfg.source != "named":
-        raise ValueError(f"scenario.source: expected 'generator' or 'named', got {cfg.source!r}")
+        raise ValueError(f"scenario.source: expected 'generator', 'named' or 'crowd', got {cfg.source!r}")
     if not cfg.episodes:
         world = _load(cfg.world, robot_radius)
         return [(world, list(world.scenarios.values()))]
