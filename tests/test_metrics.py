@@ -495,3 +495,22 @@ def test_every_metric_has_the_trajectories_dtype_and_nan_per_episode() -> None:
         assert m[k].dtype == torch.float64, k
     assert m["min_dist_people"][0].item() == pytest.approx(1.0) and math.isnan(m["min_dist_people"][1].item())
     assert math.isnan(m["time_to_goal"][0].item())
+
+
+def test_undefined_metrics_have_the_trajectories_dtype_too() -> None:
+    m = compute_metrics(make_traj([[0, 0]] * 3, dtype=torch.float64))  # no social work, no wall flags: NaN
+    assert m["sw_step"].dtype == m["wall_collisions"].dtype == torch.float64
+    assert math.isnan(m["sw_step"].item()) and math.isnan(m["wall_collisions"].item())
+
+
+def test_long_episodes_with_scattered_padding_keep_the_step_order() -> None:
+    # 60 steps, a third of them padding in no pattern: the recorded steps must keep their order (a stable
+    # sort), so a robot moving monotonically along x has path length = last x - first x (any reordering is longer)
+    t = 60
+    keep = torch.rand(t, generator=torch.Generator().manual_seed(5)) > 0.33
+    x = [0.01 * k * k for k in range(t)]
+    traj = make_traj([[xi, 0.0] for xi in x], dtype=torch.float64)
+    traj = dataclasses.replace(traj, valid=keep.unsqueeze(0))
+    kept = [xi for xi, k in zip(x, keep.tolist(), strict=True) if k]
+    m = one(traj)
+    assert m["path_length"] == pytest.approx(kept[-1] - kept[0], abs=1e-9)

@@ -144,7 +144,7 @@ def test_stratified_interval_resamples_within_groups_only() -> None:
 def test_defaults_are_1000_resamples_seed_0_and_95_percent() -> None:
     from sfw_rl.stats import stratified_bootstrap_ci
 
-    x = np.array([0.5, 2.0, 1.0, 4.0, 0.0, 3.5])
+    x = np.random.default_rng(21).exponential(2.0, size=25)  # continuous: resampled means (almost) never tie
     idx = np.random.default_rng(0).integers(0, len(x), size=(1000, len(x)))
     means = np.sort(x[idx].mean(axis=1))
     want = (x.mean(), _quantile(means, 0.025), _quantile(means, 0.975))
