@@ -46,7 +46,7 @@ def _list() -> int:
     return status
 
 
-def _show(world_name: str, scenario: str | None, out: Path | None) -> int:
+def _show(world_name: str, scenario: str | None, out: Path | None, dpi: int = 110) -> int:
     world = load_world(world_name)
     if scenario is None:
         chosen = list(world.scenarios.values())
@@ -55,18 +55,18 @@ def _show(world_name: str, scenario: str | None, out: Path | None) -> int:
     else:
         raise WorldError(f"{world.name}: no scenario {scenario!r} (known: {', '.join(world.scenarios)})")
     out = out or DEFAULT_OUT_DIR / (f"{world.name}_{scenario}.png" if scenario else f"{world.name}.png")
-    print(render(world, chosen, out))
+    print(render(world, chosen, out, dpi=dpi))
     return 0
 
 
-def _show_all(out_dir: Path) -> int:
+def _show_all(out_dir: Path, dpi: int = 110) -> int:
     worlds = {name: load_world(name) for name in dict.fromkeys(w for w, _ in PAPER_EPISODES)}
     for world_name, scenario in PAPER_EPISODES:
         world = worlds[world_name]
-        print(render(world, [world.scenario(scenario)], out_dir / f"{scenario}.png"))
+        print(render(world, [world.scenario(scenario)], out_dir / f"{scenario}.png", dpi=dpi))
     for world in worlds.values():
         episodes = [world.scenario(s) for w, s in PAPER_EPISODES if w == world.name]
-        print(render(world, episodes, out_dir / f"{world.name}.png"))
+        print(render(world, episodes, out_dir / f"{world.name}.png", dpi=dpi))
     return 0
 
 
@@ -89,6 +89,8 @@ def main(argv: list[str] | None = None) -> int:
                       help=f"PNG to write (default: {DEFAULT_OUT_DIR}/<world>[_<scenario>].png)")
     show_all = sub.add_parser("show-all", help="render the paper's 12 test episodes and its two worlds")
     show_all.add_argument("--out-dir", type=Path, default=DEFAULT_OUT_DIR, help="folder for the PNGs")
+    for p in (show, show_all):
+        p.add_argument("--dpi", type=int, default=110, help="picture resolution (80: about half the file size)")
     sample = sub.add_parser("sample", help="render generated training scenarios (conf/scenario/train.yaml)")
     sample.add_argument("--n", type=int, default=9, help="how many scenarios")
     sample.add_argument("--seed", type=int, default=0)
@@ -120,10 +122,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "list":
             return _list()
         if args.command == "show":
-            return _show(args.world, args.scenario, args.out)
+            return _show(args.world, args.scenario, args.out, args.dpi)
         if args.command == "sample":
             return _sample(args.n, args.seed, args.out)
-        return _show_all(args.out_dir)
+        return _show_all(args.out_dir, args.dpi)
     except (WorldError, KeyError) as e:
         print(f"error: {e.args[0] if e.args else e}", file=sys.stderr)
         return 2

@@ -88,10 +88,10 @@ def draw_scenario(ax: Axes, scenario: Scenario, planner: GridPlanner | None,
 
 
 def render(world: World, scenarios: Sequence[Scenario], out: str | Path,
-           robot_radius: float = DEFAULT_ROBOT_RADIUS, title: str | None = None) -> Path:
+           robot_radius: float = DEFAULT_ROBOT_RADIUS, title: str | None = None, dpi: int = 110) -> Path:
     """Write a PNG of ``scenarios`` in ``world`` (one panel each, in a grid) to ``out``; returns the path.
 
-    With no scenarios, the bare map is drawn.
+    With no scenarios, the bare map is drawn. ``dpi`` scales the picture (and its file size).
     """
     planner = GridPlanner(build_world_tensors(world), robot_radius)
     n = max(1, len(scenarios))
@@ -100,7 +100,7 @@ def render(world: World, scenarios: Sequence[Scenario], out: str | Path,
     x0, y0, x1, y1 = world.bounds
     panel = 7.0 if n == 1 else 5.0
     aspect = (y1 - y0) / (x1 - x0)
-    fig = Figure(figsize=(panel * cols, panel * aspect * rows + 0.9 * rows + 0.4), dpi=110)
+    fig = Figure(figsize=(panel * cols, panel * aspect * rows + 0.9 * rows + 0.4), dpi=dpi)
     axes = fig.subplots(rows, cols, squeeze=False).ravel()
     for k, ax in enumerate(axes):
         if k >= n:
