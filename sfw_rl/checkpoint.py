@@ -13,17 +13,18 @@ from pathlib import Path
 import torch
 
 LATEST = "latest.pt"
+BEST = "best.pt"  # the actor of the best in-training evaluation (``best_metric``), beside latest.pt
 
 
 class CheckpointError(RuntimeError):
     """A checkpoint is missing, corrupt or does not fit the model it is loaded into."""
 
 
-def save_checkpoint(folder: Path, state: dict, config_yaml: str, frames: int) -> Path:
+def save_checkpoint(folder: Path, state: dict, config_yaml: str, frames: int, name: str = LATEST) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     payload = {"state": state, "config": config_yaml, "frames": frames, "format": 1}
-    final = folder / LATEST
-    tmp = folder / f".{LATEST}.tmp.{os.getpid()}"
+    final = folder / name
+    tmp = folder / f".{name}.tmp.{os.getpid()}"
     with open(tmp, "wb") as f:
         torch.save(payload, f)
         f.flush()

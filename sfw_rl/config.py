@@ -67,6 +67,10 @@ class TrainConfig(TaskConfig):
     threads: int = 1
     checkpoint_every_frames: int = 20_000
     resume: str | None = None  # a previous run folder to continue from
+    # checkpoints/best.pt keeps the actor of the best in-training evaluation by this metric (a key the
+    # evaluation logs), ties broken by the second; "" = no best.pt
+    best_metric: str = "eval/success"
+    best_tie_break: str = "eval/return"
     agent: SACConfig = field(default_factory=SACConfig)
     collector: CollectorConfig = field(default_factory=CollectorConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)

@@ -1,9 +1,11 @@
 """Train the SFW-SAC agent: ``python -m sfw_rl.train +experiment=sac_default``.
 
-TorchRL parts throughout: a batched ``SFWEnv``, a ``Collector`` (or a multi-process one), a
-``TensorDictReplayBuffer``, ``SACLoss`` with twin Q networks and soft target updates. The loop follows
-TorchRL's own SAC example: collect a batch, extend the buffer, do ``updates_per_batch`` gradient steps,
-evaluate the mean policy on held-out scenarios every ``evaluation.every_frames`` frames, checkpoint.
+A batched ``SFWEnv`` in a TorchRL ``Collector`` (or a multi-process one), optional n-step returns
+(TorchRL ``MultiStep``), a memory-mapped replay buffer persisted incrementally (``agent/replay.py``) and
+the tensor-only SAC update of ``agent/sac.py`` (twin critic as one ensemble, per-network gradient
+clipping, optionally compiled). The loop follows TorchRL's own SAC example: collect a batch, extend the
+buffer, do ``updates_per_batch`` gradient steps, evaluate the mean policy on held-out scenarios every
+``evaluation.every_frames`` frames (keeping ``best.pt`` by that evaluation), checkpoint.
 """
 
 from __future__ import annotations
@@ -11,7 +13,6 @@ from __future__ import annotations
 import functools
 import json
 import multiprocessing as mp
-import os
 import shutil
 import signal
 import sys
@@ -24,14 +25,15 @@ import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 from torchrl.collectors import Collector, MultiAsyncCollector, MultiSyncCollector
-from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.data.postprocs import MultiStep
 from torchrl.envs import EnvBase, ParallelEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.weight_update import SharedMemWeightSyncScheme
 from tqdm import tqdm
 
-from sfw_rl.agent.sac import DecayingRandomPolicy, make_actor, make_loss, make_qvalue
-from sfw_rl.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from sfw_rl.agent.replay import MemmapReplay
+from sfw_rl.agent.sac import LOSS_NAMES, SAC, DecayingRandomPolicy, Learner, make_actor
+from sfw_rl.checkpoint import BEST, CheckpointError, load_checkpoint, save_checkpoint
 from sfw_rl.config import TrainConfig, register, validate_train
 from sfw_rl.envs.rollout import constant_weights, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
@@ -106,6 +108,30 @@ def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int)
     return cls(fns, policy, weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}, **common)
 
 
+def to_transitions(batch, gamma: float, multistep: MultiStep | None) -> dict[str, torch.Tensor]:
+    """The learner's flat fields (:data:`sfw_rl.agent.sac.BATCH_KEYS`) of a collected batch [*rows, time].
+
+    With ``multistep`` (TorchRL ``MultiStep``, ``agent.n_steps`` > 1) the rewards are first summed over up
+    to n steps within the batch, stopping at an episode's end; ``discount`` is then gamma**steps and the
+    bootstrap flag is the one of the step bootstrapped from (``MultiStep`` leaves ``terminated`` as is)."""
+    terminated = batch.get(("next", "terminated")).reshape(batch.shape)
+    if multistep is not None:
+        batch = multistep(batch)
+        steps = batch.get("steps_to_next_obs").reshape(batch.shape)  # 1..n
+        t = torch.arange(steps.shape[-1], device=steps.device).expand_as(steps)
+        terminated = terminated.gather(-1, t + steps - 1)
+        discount = gamma ** steps.to(torch.float32)
+    else:
+        discount = torch.full(batch.shape, gamma)
+    n = batch.numel()
+    return {"observation": batch.get("observation").reshape(n, -1),
+            "action": batch.get("action").reshape(n, -1),
+            "reward": batch.get(("next", "reward")).reshape(n).to(torch.float32),
+            "next_observation": batch.get(("next", "observation")).reshape(n, -1),
+            "terminated": terminated.reshape(n).bool(),
+            "discount": discount.reshape(n).to(torch.float32)}
+
+
 class StopFlag:
     """SIGINT/SIGTERM set a flag; the loop checkpoints and exits at the end of the current batch."""
 
@@ -134,47 +160,34 @@ class Trainer:
         probe: EnvBase = make_env(self.parts, cfg.device)
         self.obs_size = probe.obs_size
         self.action_spec = probe.action_spec
-        self.actor = make_actor(self.obs_size, self.action_spec, cfg.agent)
-        self.qvalue = make_qvalue(self.obs_size, self.action_spec.shape[-1], cfg.agent)
-        with torch.no_grad():  # materialise the networks' shapes once
-            td = probe.reset()
-            self.actor(td)
-            td.set("action", probe.action_spec.rand())
-            self.qvalue(td)
         del probe
-        self.loss, self.target = make_loss(self.actor, self.qvalue, cfg.agent)
+        self.actor = make_actor(self.obs_size, self.action_spec, cfg.agent)
+        self.sac = SAC(self.actor, self.obs_size, self.action_spec.shape[-1], cfg.agent).to(cfg.device)
+        self.learner = Learner(self.sac, cfg.agent, cfg.device)
         low, high = self.action_spec.space.low[0], self.action_spec.space.high[0]
         self.explore = DecayingRandomPolicy(self.actor, low, high, cfg.agent)
         self.policy = self.explore
-        self.optim = {
-            "actor": torch.optim.Adam(self.loss.actor_network_params.flatten_keys().values(), lr=cfg.agent.lr),
-            "qvalue": torch.optim.Adam(self.loss.qvalue_network_params.flatten_keys().values(), lr=cfg.agent.lr),
-            "alpha": torch.optim.Adam([self.loss.log_alpha], lr=cfg.agent.lr),
-        }
-        self.buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(cfg.agent.buffer_size),
-                                             batch_size=cfg.agent.batch_size)
+        self.multistep = MultiStep(cfg.agent.gamma, cfg.agent.n_steps) if cfg.agent.n_steps > 1 else None
+        # undo rows: what the run can write between two checkpoints (one interval plus one batch)
+        self.buffer = MemmapReplay(cfg.agent.buffer_size, run_dir / "checkpoints" / "buffer",
+                                   undo_rows=cfg.checkpoint_every_frames + cfg.collector.frames_per_batch)
         self.frames = 0
         self.updates = 0
+        self.best: list[float] | None = None  # (metric, tie-break) of best.pt
         self.logger = make_logger(cfg.logger, run_dir)
         self.eval_sets = eval_parts(cfg)
         self.history: list[dict] = []
 
     # -------------------------------------------------------------- pieces
 
-    def update(self) -> dict[str, float]:
-        sample = self.buffer.sample()
-        losses = self.loss(sample)
-        total = losses["loss_actor"] + losses["loss_qvalue"] + losses["loss_alpha"]
-        for opt in self.optim.values():
-            opt.zero_grad()
-        total.backward()
-        torch.nn.utils.clip_grad_norm_(self.loss.parameters(), self.cfg.agent.max_grad_norm)
-        for opt in self.optim.values():
-            opt.step()
-        self.target.step()
-        self.updates += 1
-        return {k: float(v.detach()) for k, v in losses.items() if v.numel() == 1}
+    def transitions(self, batch) -> dict[str, torch.Tensor]:
+        return to_transitions(batch, self.cfg.agent.gamma, self.multistep)
 
+    def update(self) -> torch.Tensor:
+        """One SAC update on a sampled batch; the detached losses (:data:`LOSS_NAMES`)."""
+        out = self.learner.step(self.buffer.sample(self.cfg.agent.batch_size, self.cfg.device))
+        self.updates += 1
+        return out
     def _held_out(self, policy, prefix: str) -> dict[str, float]:
         """Success, collision rate and return of ``policy`` on every held-out episode x run; with
         ``record.mcap`` / ``record.rrd`` the episodes are also written under ``recordings/``."""
@@ -204,46 +217,61 @@ class Trainer:
         return self._held_out(constant_weights(torch.tensor(self.cfg.weights.initial)), "baseline_sfw")
 
     def state(self) -> dict:
-        return {"loss": self.loss.state_dict(), "actor": self.actor.state_dict(),
-                "optim": {k: o.state_dict() for k, o in self.optim.items()},
+        return {"sac": self.sac.state_dict(), "actor": self.actor.state_dict(), "optim": self.learner.state_dict(),
                 "frames": self.frames, "updates": self.updates, "history": json.dumps(self.history),
-                "torch_rng": torch.get_rng_state()}
+                "best": json.dumps(self.best), "torch_rng": torch.get_rng_state(),
+                **({"cuda_rng": torch.cuda.get_rng_state()} if str(self.cfg.device).startswith("cuda") else {})}
 
     def save(self) -> Path:
-        """Replay buffer first (to a temporary folder renamed into place), then the checkpoint that
-        names its size: a kill at any moment leaves a consistent previous pair."""
+        """The replay buffer's files synced and its undo rows written first, then the checkpoint that
+        names them (atomic rename), then the previous undo rows dropped: a kill at any moment leaves a
+        checkpoint whose buffer state can be rebuilt exactly. Cost: one interval's rows, not the buffer."""
         folder = self.run_dir / "checkpoints"
         folder.mkdir(parents=True, exist_ok=True)
-        tmp = folder / f".buffer.tmp.{os.getpid()}"
-        shutil.rmtree(tmp, ignore_errors=True)
-        self.buffer.dumps(tmp)
-        old = folder / ".buffer.old"
-        shutil.rmtree(old, ignore_errors=True)
-        if (folder / "buffer").exists():
-            os.replace(folder / "buffer", old)
-        os.replace(tmp, folder / "buffer")
-        shutil.rmtree(old, ignore_errors=True)
-        state = self.state() | {"buffer_size": len(self.buffer)}
-        path = save_checkpoint(folder, state, OmegaConf.to_yaml(OmegaConf.structured(self.cfg)), self.frames)
+        meta = self.buffer.save(str(self.frames))
+        state = self.state() | {"buffer": meta, "buffer_size": len(self.buffer)}
+        path = save_checkpoint(folder, state, self.config_yaml(), self.frames)
+        self.buffer.drop_old_undo(meta["undo"])
         tqdm.write(f"checkpoint at {self.frames} frames ({len(self.buffer)} transitions): {path}")
         return path
+
+    def config_yaml(self) -> str:
+        return OmegaConf.to_yaml(OmegaConf.structured(self.cfg))
+
+    def consider_best(self, metrics: dict[str, float]) -> bool:
+        """Write ``best.pt`` (the actor, as ``load_policy`` reads it) when this evaluation beats the best so
+        far by ``best_metric``, ties broken by ``best_tie_break``; off when ``best_metric`` is empty."""
+        cfg = self.cfg
+        if not cfg.best_metric or cfg.best_metric not in metrics:
+            return False
+        score = [float(metrics[cfg.best_metric]), float(metrics.get(cfg.best_tie_break, 0.0))]
+        if self.best is not None and score <= self.best:
+            return False
+        self.best = score
+        save_checkpoint(self.run_dir / "checkpoints", {"actor": self.actor.state_dict(), "frames": self.frames,
+                                                       "metrics": json.dumps(metrics)},
+                        self.config_yaml(), self.frames, name=BEST)
+        tqdm.write(f"best so far at {self.frames} frames: {cfg.best_metric}={score[0]:.3f}, "
+                   f"{cfg.best_tie_break}={score[1]:.3f}")
+        return True
 
     def restore(self, run: Path) -> None:
         folder = run / "checkpoints" if (run / "checkpoints").is_dir() else run
         state = load_checkpoint(folder)
         try:
-            self.loss.load_state_dict(state["loss"])
-            for k, o in self.optim.items():
-                o.load_state_dict(state["optim"][k])
-        except (KeyError, RuntimeError, ValueError) as e:
+            self.sac.load_state_dict(state["sac"])
+            self.learner.load_state_dict(state["optim"])
+            self.buffer.restore(folder / "buffer", state["buffer"])
+        except (KeyError, RuntimeError, ValueError, FileNotFoundError) as e:
             raise CheckpointError(f"{state['_path']}: does not match this model/config "
                                   f"({type(e).__name__}: {str(e).splitlines()[0][:160]})") from None
         self.frames, self.updates = int(state["frames"]), int(state["updates"])
         self.history = json.loads(state["history"])
+        self.best = json.loads(state.get("best", "null"))
         torch.set_rng_state(state["torch_rng"])
-        if (folder / "buffer").exists():
-            self.buffer.loads(folder / "buffer")
-        if len(self.buffer) != int(state.get("buffer_size", len(self.buffer))):
+        if "cuda_rng" in state and torch.cuda.is_available():
+            torch.cuda.set_rng_state(state["cuda_rng"])
+        if len(self.buffer) != int(state["buffer_size"]):
             raise CheckpointError(f"{folder / 'buffer'}: holds {len(self.buffer)} transitions, the checkpoint "
                                   f"expects {state['buffer_size']}")
         self.explore.set_frames(self.frames)
@@ -272,19 +300,19 @@ class Trainer:
         stop = StopFlag()
         try:
             for batch in collector:
-                batch = batch.reshape(-1)
                 self.frames += batch.numel()
-                self.buffer.extend(batch.cpu())
+                self.buffer.extend(self.transitions(batch.cpu()))
                 self.explore.set_frames(self.frames)
                 collector.update_policy_weights_()
-                done = batch.get(("next", "done")).squeeze(-1)
+                done = batch.get(("next", "done")).squeeze(-1)  # [*rows, time]
                 if done.any():
                     ep_success += batch.get(("next", "info", "success"))[done].squeeze(-1).tolist()
                     ep_success = ep_success[-100:]
                 logs: dict[str, float] = {}
                 if self.frames >= cfg.agent.warmup_frames and len(self.buffer) >= cfg.agent.batch_size:
                     for _ in range(cfg.agent.updates_per_batch):
-                        logs = self.update()
+                        losses = self.update()
+                    logs = dict(zip(LOSS_NAMES, losses.tolist(), strict=True))
                 fps = (self.frames) / max(time.perf_counter() - start, 1e-9)
                 logs.update({"train/reward": batch.get(("next", "reward")).mean().item(), "train/fps": fps,
                              "train/elapsed_s": time.perf_counter() - start,
@@ -294,6 +322,7 @@ class Trainer:
                 if self.frames >= next_eval:
                     last_eval = self.evaluate()
                     logs.update(last_eval)
+                    self.consider_best(last_eval)
                     next_eval += cfg.evaluation.every_frames
                 self.logger.log(logs, self.frames)
                 self.history.append({"frames": self.frames, **logs})
@@ -316,6 +345,7 @@ class Trainer:
                   file=sys.stderr)
             sys.exit(128 + stop.signum)
         final = self.evaluate()
+        self.consider_best(final)
         self.logger.log(final, self.frames)
         self.history.append({"frames": self.frames, **final})
         ckpt = self.save()

@@ -7,6 +7,10 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
+
+from sfw_rl.checkpoint import load_checkpoint
+from sfw_rl.policy_io import load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -22,12 +26,22 @@ def test_smoke_trains_checkpoints_and_evaluates(tmp_path):
     r = run_train(tmp_path, "+experiment=smoke", f"hydra.run.dir={out}")
     assert r.returncode == 0, r.stderr[-3000:]
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["frames"] >= 128 and summary["updates"] > 0
-    assert (out / "checkpoints" / "latest.pt").exists()
-    assert 0.0 <= summary["eval/success"] <= 1.0
+    # smoke: 4 batches of 4 rows x 8 steps; 2 updates per batch once the 64-frame warm-up is reached (3 batches)
+    assert summary["frames"] == 128 and summary["updates"] == 6
+    state = load_checkpoint(out / "checkpoints")
+    assert (state["frames"], state["updates"], state["buffer_size"]) == (128, 6, 128)
+    # 2 evaluation episodes x 1 run: success is 0, 1/2 or 1, and the summary is the last evaluation's
+    assert summary["eval/success"] in (0.0, 0.5, 1.0)
+    final = json.loads(state["history"])[-1]
+    assert final["frames"] == 128 and final["eval/return"] == pytest.approx(summary["eval/return"])
+    assert summary["baseline_sfw/return"] != summary["eval/return"]
     assert "checkpoint:" in r.stdout and "run folder:" in r.stdout
+    best = load_checkpoint(out / "checkpoints" / "best.pt")
+    assert best["frames"] in (64, 128)
+    load_policy(out / "checkpoints" / "best.pt")
     logs = list((out / "logs").rglob("*.csv"))
-    assert logs, "CSV logger wrote nothing"
+    names = {str(p.relative_to(p.parents[1] if p.parent.name != "scalars" else p.parent)) for p in logs}
+    assert {"eval/success.csv", "loss_qvalue.csv", "train/reward.csv"} <= names, names
 
 
 @pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
@@ -41,9 +55,18 @@ def test_multirun_sweep_over_social_coefficient(tmp_path, launcher):
     assert len(summaries) == 2, [str(p) for p in sweep.rglob("*")][:50]
     folders = {p.parent for p in summaries}
     assert len(folders) == 2
+    seen = {}
     for p in summaries:
-        assert (p.parent / "checkpoints" / "latest.pt").exists()
-        assert (p.parent / ".hydra" / "config.yaml").exists()
+        run = p.parent
+        c_s = yaml.safe_load((run / ".hydra" / "config.yaml").read_text())["reward"]["c_s"]
+        assert f"reward.c_s={c_s}" in run.name  # the folder names its own swept value
+        state = load_checkpoint(run / "checkpoints")
+        assert yaml.safe_load(state["_config"])["reward"]["c_s"] == c_s  # and the run trained with it
+        summary = json.loads(p.read_text())
+        assert summary["frames"] == 128 and summary["updates"] == 6 and "eval/return" in summary
+        assert state["frames"] == 128
+        seen[c_s] = summary
+    assert sorted(seen) == [1.0, 5.0]
 
 
 def test_unknown_key_fails_before_any_work(tmp_path):

@@ -24,12 +24,24 @@ class SACConfig:
     warmup_frames: int = 2_000  # uniformly random weights before learning starts
     random_prob: float = 0.3  # after warm-up, probability of a random action ...
     random_decay_frames: float = 20_000  # ... decaying as exp(-frames / this)
-    max_grad_norm: float = 10.0
+    # gradient-norm clipping, each network on its own (0 = off); one norm over actor + critics would let
+    # the critics' large gradients scale the actor's down
+    actor_max_grad_norm: float = 10.0
+    critic_max_grad_norm: float = 10.0
+    n_steps: int = 1  # n-step returns (TorchRL MultiStep on the collected batches); 1 = one-step TD
+    compile: bool = False  # torch.compile the update's loss (forward + backward): ~3x updates/s, ~20 s once
+    cudagraphs: bool = False  # on CUDA, also capture the compiled step in a CUDA graph ("reduce-overhead")
 
     def validate(self) -> None:
         for name in ("lr", "tau", "batch_size", "buffer_size", "updates_per_batch"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"agent.{name}: must be > 0, got {getattr(self, name)}")
+        if self.actor_max_grad_norm < 0 or self.critic_max_grad_norm < 0:
+            raise ValueError("agent.actor_max_grad_norm / agent.critic_max_grad_norm: must be >= 0 (0 = off)")
+        if self.n_steps < 1:
+            raise ValueError(f"agent.n_steps: must be >= 1, got {self.n_steps}")
+        if self.cudagraphs and not self.compile:
+            raise ValueError("agent.cudagraphs: needs agent.compile=true")
         if not 0 <= self.random_prob <= 1:
             raise ValueError(f"agent.random_prob: must lie in [0, 1], got {self.random_prob}")
         if not 0 < self.gamma <= 1:

@@ -1,18 +1,36 @@
-"""SAC actor, twin critics and loss built from TorchRL parts, plus the paper's decaying random exploration."""
+"""SAC actor, twin critics and the learner's update step, plus the paper's decaying random exploration.
+
+The actor is a TorchRL ``ProbabilisticActor`` (TanhNormal between the weight bounds): collectors,
+evaluation and ``policy_io`` use it as a TensorDict module. The update is a tensor-only function over
+plain tensors, so no TensorDict work sits in the hot path and ``torch.compile`` sees one graph:
+
+* the twin critic is one :class:`EnsembleCritic` (stacked weights, batched matmuls), as TorchRL's
+  ``SACLoss`` vmaps its ensemble;
+* :meth:`SAC.losses` is TorchRL ``SACLoss`` v2 written out (same target, same sum-over-critics MSE,
+  same actor and alpha losses, ``rsample_and_log_prob`` of the TanhNormal at the exact pre-tanh value);
+  ``tests/test_sac_update.py`` checks it against ``SACLoss`` on the same parameters and noise;
+* :class:`Learner` owns the optimisers (one Adam per network), clips each network's gradient on its
+  own, soft-updates the target critic with one ``_foreach_lerp_`` and compiles the loss (forward and
+  backward, ``agent.compile``) the way TorchRL's sota SAC compiles its ``update()``; on CUDA it can also
+  capture the compiled step in a CUDA graph (``agent.cudagraphs``).
+"""
 
 from __future__ import annotations
 
 import math
 
 import torch
+import torch._inductor.config
 from tensordict import TensorDictBase
 from tensordict.nn import NormalParamExtractor, TensorDictModule, TensorDictModuleBase
 from torch import nn
 from torchrl.data import Bounded
-from torchrl.modules import MLP, ProbabilisticActor, TanhNormal, ValueOperator
-from torchrl.objectives import SACLoss, SoftUpdate
+from torchrl.modules import MLP, ProbabilisticActor, TanhNormal
 
 from .config import SACConfig
+
+LOG_2 = math.log(2.0)
+HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
 
 
 def make_actor(obs_size: int, action_spec: Bounded, cfg: SACConfig) -> ProbabilisticActor:
@@ -35,16 +53,161 @@ def make_actor(obs_size: int, action_spec: Bounded, cfg: SACConfig) -> Probabili
     )
 
 
-def make_qvalue(obs_size: int, n_act: int, cfg: SACConfig) -> ValueOperator:
-    net = MLP(in_features=obs_size + n_act, out_features=1, num_cells=list(cfg.hidden), activation_class=nn.ReLU)
-    return ValueOperator(module=net, in_keys=["observation", "action"])
+def actor_net(actor: ProbabilisticActor) -> nn.Module:
+    """The actor's plain ``nn.Module``: observation -> (loc, scale)."""
+    return actor.module[0].module
 
 
-def make_loss(actor: ProbabilisticActor, qvalue: ValueOperator, cfg: SACConfig) -> tuple[SACLoss, SoftUpdate]:
-    loss = SACLoss(actor_network=actor, qvalue_network=qvalue, num_qvalue_nets=2, loss_function="l2",
-                   alpha_init=cfg.alpha_init, fixed_alpha=cfg.fixed_alpha, delay_qvalue=True)
-    loss.make_value_estimator(gamma=cfg.gamma)
-    return loss, SoftUpdate(loss, tau=cfg.tau)
+class EnsembleCritic(nn.Module):
+    """``n`` Q networks (MLP over [observation, action], ReLU) as stacked weights: one batched matmul
+    per layer for the whole ensemble. Each member is initialised like ``nn.Linear``."""
+
+    def __init__(self, in_features: int, hidden: list[int], n: int = 2):
+        super().__init__()
+        sizes = [in_features, *hidden, 1]
+        self.n = n
+        self.weights = nn.ParameterList()
+        self.biases = nn.ParameterList()
+        for fan_in, fan_out in zip(sizes[:-1], sizes[1:], strict=True):
+            bound = 1.0 / math.sqrt(fan_in)
+            self.weights.append(nn.Parameter(torch.empty(n, fan_in, fan_out).uniform_(-bound, bound)))
+            self.biases.append(nn.Parameter(torch.empty(n, 1, fan_out).uniform_(-bound, bound)))
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor, params: list[torch.Tensor] | None = None
+                ) -> torch.Tensor:
+        """Q values [n, B] of ``B`` (observation, action) pairs; ``params`` = [w0, b0, w1, b1, ...]
+        replaces the module's own (the detached critic of the actor loss)."""
+        if params is None:
+            params = [p for wb in zip(self.weights, self.biases, strict=True) for p in wb]
+        h = torch.cat([obs, action], -1)
+        w, b = params[0], params[1]
+        h = torch.relu(torch.matmul(h, w) + b)  # [B, in] @ [n, in, out] -> [n, B, out]
+        for i in range(2, len(params), 2):
+            h = torch.baddbmm(params[i + 1], h, params[i])
+            if i + 2 < len(params):
+                h = torch.relu(h)
+        return h.squeeze(-1)
+
+
+class SAC(nn.Module):
+    """Actor, twin critic, target critic and temperature of one SAC agent.
+
+    ``losses`` is SACLoss v2 (TorchRL) over plain tensors: target
+    ``y = r + discount * (1 - terminated) * (min_i Q'_i(s', a') - alpha log pi(a'|s'))`` with
+    ``a' ~ pi(s')``; ``loss_qvalue = sum_i mean((Q_i(s, a) - y)^2)``; ``loss_actor = mean(alpha log pi(a~|s)
+    - min_i Q_i(s, a~))`` through detached critic weights; ``loss_alpha = -mean(log_alpha (log pi + H))``
+    with target entropy ``H = -action_dim``. ``discount`` is gamma per row (gamma**n for n-step rows).
+    """
+
+    def __init__(self, actor: ProbabilisticActor, obs_size: int, n_act: int, cfg: SACConfig):
+        super().__init__()
+        self.actor = actor
+        self.critic = EnsembleCritic(obs_size + n_act, list(cfg.hidden), 2)
+        self.critic_target = EnsembleCritic(obs_size + n_act, list(cfg.hidden), 2)
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        self.critic_target.requires_grad_(False)
+        log_alpha = torch.tensor(math.log(cfg.alpha_init))
+        if cfg.fixed_alpha:
+            self.register_buffer("log_alpha", log_alpha)
+        else:
+            self.log_alpha = nn.Parameter(log_alpha)
+        spec = actor.spec["action"] if "action" in actor.spec.keys() else actor.spec
+        low, high = spec.space.low, spec.space.high
+        self.register_buffer("act_loc", (high + low) / 2)
+        self.register_buffer("act_scale", (high - low) / 2)
+        self.register_buffer("log_act_scale", torch.log((high - low) / 2).sum())
+        self.register_buffer("target_entropy", torch.tensor(-float(n_act)))
+        self.net = actor_net(actor)
+
+    def sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Reparameterised action and its log-probability (TanhNormal scored at the pre-tanh value)."""
+        loc, scale = self.net(obs)
+        z = loc + scale * torch.randn_like(loc)
+        t = torch.tanh(z)
+        eps = torch.finfo(t.dtype).resolution
+        t = t.clamp(-1 + eps, 1 - eps)  # TorchRL's SafeTanhTransform bounds
+        action = self.act_loc + self.act_scale * t
+        normal = -((z - loc) ** 2) / (2 * scale**2) - scale.log() - HALF_LOG_2PI
+        ladj = 2.0 * (LOG_2 - z - nn.functional.softplus(-2.0 * z))  # log |d tanh(z)/dz|
+        log_prob = (normal - ladj).sum(-1) - self.log_act_scale
+        return action, log_prob
+
+    def losses(self, obs, action, reward, next_obs, terminated, discount) -> tuple[torch.Tensor, ...]:
+        """(loss_actor, loss_qvalue, loss_alpha, alpha, entropy); reward, terminated, discount: [B]."""
+        alpha = self.log_alpha.detach().exp()
+        with torch.no_grad():
+            next_action, next_logp = self.sample(next_obs)
+            next_q = self.critic_target(next_obs, next_action).min(0)[0] - alpha * next_logp
+            target = reward + discount * (~terminated).to(reward.dtype) * next_q
+        q = self.critic(obs, action)
+        loss_qvalue = (q - target).pow(2).mean(-1).sum(0)
+        new_action, logp = self.sample(obs)
+        frozen = [p.detach() for wb in zip(self.critic.weights, self.critic.biases, strict=True) for p in wb]
+        q_new = self.critic(obs, new_action, frozen).min(0)[0]
+        loss_actor = (alpha * logp - q_new).mean()
+        loss_alpha = -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
+        return loss_actor, loss_qvalue, loss_alpha, alpha, -logp.detach().mean()
+
+
+BATCH_KEYS = ("observation", "action", "reward", "next_observation", "terminated", "discount")
+
+
+class Learner:
+    """SAC's optimisers and one gradient step over a batch of plain tensors (see :data:`BATCH_KEYS`).
+
+    One Adam per network (actor, critic, temperature); each network's gradient is clipped to its own
+    norm (``agent.actor_max_grad_norm``, ``agent.critic_max_grad_norm``; 0 = no clipping); the target
+    critic follows with ``tau``. With ``agent.compile`` the loss's forward and backward are one
+    inductor graph (compiled at the first step, ~10-30 s on a CPU).
+    """
+
+    def __init__(self, sac: SAC, cfg: SACConfig, device: str = "cpu"):
+        self.sac = sac
+        self.cfg = cfg
+        fused = torch.device(device).type in ("cpu", "cuda")
+        kw = {"lr": cfg.lr, "fused": fused}
+        self.actor_params = list(sac.net.parameters())
+        self.critic_params = list(sac.critic.parameters())
+        self.target_params = list(sac.critic_target.parameters())
+        self.optim = {"actor": torch.optim.Adam(self.actor_params, **kw),
+                      "qvalue": torch.optim.Adam(self.critic_params, **kw)}
+        if isinstance(sac.log_alpha, nn.Parameter):
+            self.optim["alpha"] = torch.optim.Adam([sac.log_alpha], **kw)
+        self._losses = sac.losses
+        if cfg.compile:
+            # the compiled step draws its noise from torch's global generator like the eager one (same
+            # numbers, and a checkpointed RNG state resumes it exactly)
+            torch._inductor.config.fallback_random = True
+            self._losses = torch.compile(sac.losses, fullgraph=True, dynamic=False,
+                                         mode="reduce-overhead" if cfg.cudagraphs else None)
+
+    def step(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+        """One SAC update; returns the detached [loss_actor, loss_qvalue, loss_alpha, alpha, entropy]."""
+        out = self._losses(*(batch[k] for k in BATCH_KEYS))
+        for opt in self.optim.values():
+            opt.zero_grad(set_to_none=True)
+        (out[0] + out[1] + out[2]).backward()
+        if self.cfg.actor_max_grad_norm > 0:
+            torch.nn.utils.clip_grad_norm_(self.actor_params, self.cfg.actor_max_grad_norm, foreach=True)
+        if self.cfg.critic_max_grad_norm > 0:
+            torch.nn.utils.clip_grad_norm_(self.critic_params, self.cfg.critic_max_grad_norm, foreach=True)
+        for opt in self.optim.values():
+            opt.step()
+        with torch.no_grad():
+            torch._foreach_lerp_(self.target_params, self.critic_params, self.cfg.tau)
+        return torch.stack([o.detach() for o in out])
+
+    def state_dict(self) -> dict:
+        return {k: o.state_dict() for k, o in self.optim.items()}
+
+    def load_state_dict(self, state: dict) -> None:
+        if set(state) != set(self.optim):
+            raise KeyError(f"optimisers {sorted(state)} in the checkpoint, {sorted(self.optim)} here")
+        for k, o in self.optim.items():
+            o.load_state_dict(state[k])
+
+
+LOSS_NAMES = ("loss_actor", "loss_qvalue", "loss_alpha", "alpha", "entropy")
 
 
 class DecayingRandomPolicy(TensorDictModuleBase):

@@ -1,0 +1,248 @@
+"""The tensor-only SAC update: same losses and gradients as TorchRL's SACLoss, per-network gradient
+clipping, n-step transitions, the memory-mapped replay buffer's exact rollback."""
+
+import math
+
+import pytest
+import torch
+from tensordict import TensorDict
+from torchrl.data import Bounded
+from torchrl.data.postprocs import MultiStep
+from torchrl.modules import MLP, ValueOperator
+from torchrl.objectives import SACLoss
+
+from sfw_rl.agent.config import SACConfig
+from sfw_rl.agent.replay import MemmapReplay
+from sfw_rl.agent.sac import SAC, Learner, make_actor
+from sfw_rl.train import to_transitions
+
+OBS, ACT = 7, 5
+SPEC = Bounded(low=torch.tensor([0.1, 0.1, 0.1, 0.5, 0.5]), high=torch.tensor([1.5, 1.0, 1.0, 3.0, 3.0]), shape=(5,))
+
+
+def make_sac(cfg: SACConfig) -> SAC:
+    torch.manual_seed(3)
+    return SAC(make_actor(OBS, SPEC, cfg), OBS, ACT, cfg)
+
+
+def batch(n: int = 16, seed: int = 1) -> dict:
+    g = torch.Generator().manual_seed(seed)
+    return {"observation": torch.randn(n, OBS, generator=g), "action": SPEC.rand((n,)),
+            "reward": torch.randn(n, generator=g), "next_observation": torch.randn(n, OBS, generator=g),
+            "terminated": torch.rand(n, generator=g) < 0.3, "discount": torch.full((n,), 0.99)}
+
+
+def torchrl_loss(sac: SAC, cfg: SACConfig) -> SACLoss:
+    """TorchRL's SACLoss over the same actor, with the ensemble's weights copied into its vmapped critics."""
+    net = MLP(in_features=OBS + ACT, out_features=1, num_cells=list(cfg.hidden), activation_class=torch.nn.ReLU)
+    loss = SACLoss(actor_network=sac.actor, qvalue_network=ValueOperator(net, in_keys=["observation", "action"]),
+                   num_qvalue_nets=2, loss_function="l2", alpha_init=cfg.alpha_init, delay_qvalue=True)
+    loss.make_value_estimator(gamma=0.99)
+    for params, critic in ((loss.qvalue_network_params, sac.critic), (loss.target_qvalue_network_params,
+                                                                        sac.critic_target)):
+        for i, (w, b) in enumerate(zip(critic.weights, critic.biases, strict=True)):
+            params["module", str(2 * i), "weight"].data.copy_(w.detach().transpose(1, 2))
+            params["module", str(2 * i), "bias"].data.copy_(b.detach().squeeze(1))
+    return loss
+
+
+def test_losses_and_gradients_equal_torchrl_sacloss():
+    cfg = SACConfig(hidden=[32, 32])
+    sac = make_sac(cfg)
+    loss = torchrl_loss(sac, cfg)
+    b = batch()
+    td = TensorDict({"observation": b["observation"], "action": b["action"],
+                     "next": {"observation": b["next_observation"], "reward": b["reward"][:, None],
+                              "done": b["terminated"][:, None], "terminated": b["terminated"][:, None]}},
+                    batch_size=[16])
+    torch.manual_seed(7)
+    ref = loss(td)
+    torch.manual_seed(7)
+    actor_l, q_l, alpha_l, alpha, _ = sac.losses(*(b[k] for k in ("observation", "action", "reward",
+                                                                  "next_observation", "terminated", "discount")))
+    for ours, theirs in ((actor_l, "loss_actor"), (q_l, "loss_qvalue"), (alpha_l, "loss_alpha"), (alpha, "alpha")):
+        torch.testing.assert_close(ours, ref[theirs], rtol=1e-5, atol=1e-5)
+    # gradients: actor from the actor loss, critics from the critic loss (TorchRL weights are [out, in])
+    g_ref = torch.autograd.grad(ref["loss_qvalue"], [loss.qvalue_network_params["module", "0", "weight"]])[0]
+    g = torch.autograd.grad(q_l, [sac.critic.weights[0]])[0]
+    torch.testing.assert_close(g.transpose(1, 2), g_ref, rtol=1e-4, atol=1e-5)
+    first = sac.net[0][0].weight
+    g_ref = torch.autograd.grad(ref["loss_actor"], [loss.actor_network_params["module", "0", "module", "0", "0",
+                                                                              "weight"]])[0]
+    g = torch.autograd.grad(actor_l, [first])[0]
+    torch.testing.assert_close(g, g_ref, rtol=1e-4, atol=1e-5)
+
+
+def test_log_prob_equals_tanh_normal():
+    cfg = SACConfig(hidden=[32, 32])
+    sac = make_sac(cfg)
+    obs = torch.randn(64, OBS)
+    torch.manual_seed(5)
+    action, logp = sac.sample(obs)
+    loc, scale = sac.net(obs)
+    torch.manual_seed(5)
+    from torchrl.modules import TanhNormal
+
+    dist = TanhNormal(loc, scale, low=SPEC.space.low, high=SPEC.space.high)
+    ref_action, ref_logp = dist.rsample_and_log_prob()
+    torch.testing.assert_close(action, ref_action)
+    torch.testing.assert_close(logp, ref_logp, rtol=1e-5, atol=1e-4)
+    assert (action >= SPEC.space.low).all() and (action <= SPEC.space.high).all()
+
+
+def test_terminated_rows_do_not_bootstrap_and_discount_is_per_row():
+    cfg = SACConfig(hidden=[8])
+    sac = make_sac(cfg)
+    b = batch(4)
+    b["reward"] = torch.tensor([1.0, 2.0, 3.0, 4.0])
+    b["terminated"] = torch.tensor([True, False, False, True])
+    b["discount"] = torch.tensor([0.9, 0.0, 0.5, 0.5])
+    q = sac.critic(b["observation"], b["action"]).detach()  # [2, 4]
+    torch.manual_seed(0)
+    _, q_l, *_ = sac.losses(*(b[k] for k in ("observation", "action", "reward", "next_observation", "terminated",
+                                             "discount")))
+    # rows 0, 1, 3: target = reward (terminated, or discount 0); row 2: reward + 0.5 V(s')
+    torch.manual_seed(0)
+    with torch.no_grad():
+        next_a, next_logp = sac.sample(b["next_observation"])
+        v = sac.critic_target(b["next_observation"], next_a).min(0)[0] - math.exp(math.log(cfg.alpha_init)) * next_logp
+    y = torch.tensor([1.0, 2.0, 3.0 + 0.5 * v[2].item(), 4.0])
+    expected = ((q - y) ** 2).mean(-1).sum(0)
+    torch.testing.assert_close(q_l.detach(), expected, rtol=1e-5, atol=1e-5)
+
+
+def grad_norms(params) -> float:
+    return torch.linalg.vector_norm(torch.stack([p.grad.norm() for p in params])).item()
+
+
+def test_each_network_clipped_to_its_own_norm():
+    b = batch(32)
+    free = Learner(make_sac(SACConfig(hidden=[32, 32], actor_max_grad_norm=0, critic_max_grad_norm=0)),
+                   SACConfig(hidden=[32, 32], actor_max_grad_norm=0, critic_max_grad_norm=0))
+    torch.manual_seed(0)
+    free.step(b)
+    actor_norm, critic_norm = grad_norms(free.actor_params), grad_norms(free.critic_params)
+    assert critic_norm > 1e-2 and actor_norm > 1e-3
+    cfg = SACConfig(hidden=[32, 32], actor_max_grad_norm=0, critic_max_grad_norm=critic_norm / 10)
+    clipped = Learner(make_sac(cfg), cfg)
+    torch.manual_seed(0)
+    clipped.step(b)
+    # the critic's gradient is scaled to its own limit; the actor's is untouched by the critic's size
+    assert grad_norms(clipped.critic_params) == pytest.approx(critic_norm / 10, rel=1e-4)
+    assert grad_norms(clipped.actor_params) == pytest.approx(actor_norm, rel=1e-5)
+    cfg = SACConfig(hidden=[32, 32], actor_max_grad_norm=actor_norm / 4, critic_max_grad_norm=0)
+    clipped = Learner(make_sac(cfg), cfg)
+    torch.manual_seed(0)
+    clipped.step(b)
+    assert grad_norms(clipped.actor_params) == pytest.approx(actor_norm / 4, rel=1e-4)
+    assert grad_norms(clipped.critic_params) == pytest.approx(critic_norm, rel=1e-5)
+
+
+def test_target_follows_with_tau_and_alpha_learns():
+    cfg = SACConfig(hidden=[16], tau=0.25)
+    sac = make_sac(cfg)
+    learner = Learner(sac, cfg)
+    before = [p.detach().clone() for p in sac.critic_target.parameters()]
+    log_alpha = sac.log_alpha.item()
+    learner.step(batch())
+    for t, old, new in zip(sac.critic_target.parameters(), before, sac.critic.parameters(), strict=True):
+        torch.testing.assert_close(t, old + 0.25 * (new.detach() - old))
+    assert sac.log_alpha.item() != log_alpha
+    fixed = SACConfig(hidden=[16], fixed_alpha=True)
+    sac = make_sac(fixed)
+    Learner(sac, fixed).step(batch())
+    assert sac.log_alpha.item() == pytest.approx(math.log(0.2)) and "alpha" not in Learner(sac, fixed).optim
+
+
+def test_compiled_update_equals_eager():
+    cfg = SACConfig(hidden=[16, 16])
+    eager, compiled = Learner(make_sac(cfg), cfg), Learner(make_sac(cfg), SACConfig(hidden=[16, 16], compile=True))
+    for i in range(3):
+        b = batch(8, seed=i)
+        torch.manual_seed(i)
+        out_e = eager.step(b)
+        torch.manual_seed(i)
+        out_c = compiled.step(b)
+        torch.testing.assert_close(out_c, out_e, rtol=1e-4, atol=1e-5)
+    for a, c in zip(eager.sac.parameters(), compiled.sac.parameters(), strict=True):
+        torch.testing.assert_close(a, c, rtol=1e-4, atol=1e-5)
+
+
+# ---------------------------------------------------------------------------------------------- n-step
+
+
+def collected(rewards, terminated, truncated=None) -> TensorDict:
+    """One env row of T steps, observation = step index, next observation = index + 1."""
+    T = len(rewards)
+    term = torch.tensor(terminated)[None, :, None]
+    trunc = torch.zeros_like(term) if truncated is None else torch.tensor(truncated)[None, :, None]
+    obs = torch.arange(T, dtype=torch.float32)[None, :, None]
+    return TensorDict({"observation": obs, "action": torch.zeros(1, T, ACT),
+                       "next": {"observation": obs + 1, "reward": torch.tensor(rewards)[None, :, None],
+                                "done": term | trunc, "terminated": term, "truncated": trunc}},
+                      batch_size=[1, T])
+
+
+def test_one_step_transitions_are_the_collected_ones():
+    td = collected([1.0, 2.0, 3.0], [False, True, False])
+    t = to_transitions(td, 0.9, None)
+    torch.testing.assert_close(t["reward"], torch.tensor([1.0, 2.0, 3.0]))
+    torch.testing.assert_close(t["discount"], torch.full((3,), 0.9))
+    assert t["terminated"].tolist() == [False, True, False]
+    assert t["next_observation"].squeeze(-1).tolist() == [1.0, 2.0, 3.0]
+
+
+def test_n_step_returns_stop_at_episode_ends():
+    # episode 1: steps 0-2, terminated at 2; episode 2: steps 3-5, cut by the time limit at 5; then 6
+    td = collected([1.0, 2.0, 4.0, 1.0, 1.0, 1.0, 5.0], [False, False, True, False, False, False, False],
+                   [False, False, False, False, False, True, False])
+    g = 0.5
+    t = to_transitions(td, g, MultiStep(g, 3))
+    # step 0: r0 + g r1 + g^2 r2, bootstraps from step 2's next obs (terminal: no bootstrap)
+    assert t["reward"].tolist() == pytest.approx([1 + g * 2 + g * g * 4, 2 + g * 4, 4, 1 + g + g * g, 1 + g, 1, 5])
+    assert t["next_observation"].squeeze(-1).tolist() == [3, 3, 3, 6, 6, 6, 7]
+    assert t["terminated"].tolist() == [True, True, True, False, False, False, False]
+    assert t["discount"].tolist() == pytest.approx([g**3, g**2, g, g**3, g**2, g, g])
+
+
+# ---------------------------------------------------------------------------------------------- buffer
+
+
+def rows(start: int, n: int) -> dict:
+    v = torch.arange(start, start + n, dtype=torch.float32)
+    return {"observation": v[:, None].repeat(1, 3), "reward": v, "terminated": (v % 2 == 0)}
+
+
+def test_buffer_rolls_back_to_its_checkpoint_after_the_ring_wrapped(tmp_path):
+    buf = MemmapReplay(10, tmp_path / "buffer", undo_rows=6)
+    buf.extend(rows(0, 8))
+    buf.extend(rows(8, 4))  # wrapped: slots 0, 1 now hold 10, 11
+    meta = buf.save("12")
+    snapshot = {k: v.clone() for k, v in buf.data.items()}
+    buf.extend(rows(12, 5))  # the run goes on after the checkpoint, then dies: slots 2-6 overwritten
+    buf.drop_old_undo("undo_12.pt")
+    del buf
+    back = MemmapReplay(10, tmp_path / "buffer", undo_rows=6)
+    back.restore(tmp_path / "buffer", meta)
+    assert (len(back), back.cursor) == (10, 2)
+    for k, v in snapshot.items():
+        torch.testing.assert_close(back.data[k], v)
+    # from another run's folder: the files are copied, the source stays untouched
+    other = MemmapReplay(10, tmp_path / "other", undo_rows=6)
+    other.restore(tmp_path / "buffer", meta)
+    other.extend(rows(100, 3))
+    torch.testing.assert_close(back.data["reward"], snapshot["reward"])
+
+
+def test_buffer_before_wrapping_needs_no_undo_and_samples_only_filled_rows(tmp_path):
+    buf = MemmapReplay(100, tmp_path / "b", undo_rows=10)
+    buf.extend(rows(0, 20))
+    meta = buf.save("20")
+    assert meta["undo"] is None and meta["len"] == 20
+    buf.extend(rows(20, 10))
+    back = MemmapReplay(100, tmp_path / "b", undo_rows=10)
+    back.restore(tmp_path / "b", meta)
+    torch.manual_seed(0)
+    s = back.sample(500)
+    assert s["reward"].max() < 20 and s["observation"].shape == (500, 3)
+    assert s["terminated"].dtype == torch.bool
