@@ -28,6 +28,7 @@ from sfw_rl.envs.config import WeightsConfig
 from sfw_rl.envs.rollout import EpisodeBatch, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
 from sfw_rl.metrics import Trajectories, compute_metrics
+from sfw_rl.planner.recovery import RECOVERY
 from sfw_rl.policy_io import load_policy
 from sfw_rl.report import write_report
 from sfw_rl.sim.world import Scenario, World
@@ -139,6 +140,7 @@ def episode_metrics(env: SFWEnv, batch: EpisodeBatch) -> dict[str, torch.Tensor]
         people_radius=env.sim.state.ped_radius, goal=batch.goal, goal_tolerance=env.sim.cfg.goal_tolerance,
         time_limit=batch.time_limit, social_work=t_major(tr["social_work"]),
         wall_collision=t_major(tr["collided_wall"]), reached=batch.success, collided=batch.collision,
+        recovery=t_major(tr["recovery_event"] == RECOVERY) if "recovery_event" in tr else None,
     )
     m = compute_metrics(traj)
     m["time_to_goal"] = torch.where(batch.success, batch.time, torch.full_like(batch.time, float("nan")))

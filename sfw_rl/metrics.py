@@ -56,6 +56,7 @@ METRIC_KEYS = (
     "time_not_moving",
     "avg_acceleration",
     "avg_jerk",
+    "recoveries",
 )
 
 
@@ -66,8 +67,9 @@ class Trajectories:
     Shapes: ``valid`` [N,T] bool; ``robot_pose`` [N,T,3] (x, y, yaw); ``robot_vel`` [N,T,2] (v, w);
     ``people_pos``/``people_vel`` [N,T,P,2] world frame; ``people_mask`` [N,T,P] bool (person present);
     ``people_radius`` [N,P]; ``goal`` [N,2]; ``time_limit`` [N] seconds. Optional simulator records:
-    ``social_work`` [N,T] per step, ``wall_collision`` [N,T] bool, and episode outcome overrides
-    ``reached`` / ``collided`` [N] bool (see :func:`compute_metrics`).
+    ``social_work`` [N,T] per step, ``wall_collision`` [N,T] bool, ``recovery`` [N,T] bool (a nav2-style
+    recovery started at that step; ``recoveries`` counts them, 0 without the record), and episode outcome
+    overrides ``reached`` / ``collided`` [N] bool (see :func:`compute_metrics`).
     """
 
     dt: float
@@ -86,6 +88,7 @@ class Trajectories:
     wall_collision: Tensor | None = None
     reached: Tensor | None = None
     collided: Tensor | None = None
+    recovery: Tensor | None = None
 
     def __post_init__(self) -> None:
         # shape mistakes would otherwise broadcast silently into wrong numbers
@@ -106,6 +109,7 @@ class Trajectories:
             "wall_collision": (n, t),
             "reached": (n,),
             "collided": (n,),
+            "recovery": (n, t),
         }
         for name, shape in expected.items():
             value = getattr(self, name)
@@ -223,6 +227,8 @@ def compute_metrics(traj: Trajectories) -> dict[str, Tensor]:
         time_not_moving=stopped.sum(1).to(dtype) * traj.dt,
         avg_acceleration=_masked_mean(accel.abs(), step_valid[:, 1:]),
         avg_jerk=_masked_mean(jerk.abs(), step_valid[:, 2:]),
+        recoveries=(torch.zeros(n, dtype=dtype, device=v.device) if traj.recovery is None
+                    else (traj.recovery.bool() & traj.valid).sum(1).to(dtype)),
     )
     return metrics
 

@@ -234,17 +234,25 @@ def test_dwa_skip_equals_sfw_with_zero_social_weight(default_wt):
     assert (dwa.costs[:, 4] == 0).all() and (with_social.costs[:b, 4] > 0).any()
 
 
-def test_float32_agrees_with_float64():
+@pytest.mark.parametrize("costmap", ["static", "laser"])
+def test_float32_agrees_with_float64(costmap):
+    """Same choices and costs in float32 and float64. With the laser costmap a scan point on a cell
+    boundary can round into the neighbouring cell, so there only most choices must agree."""
     wt32 = build_world_tensors(load_world("default"), "cpu")
     wt64 = build_world_tensors(load_world("default"), "cpu", dtype=torch.float64)
-    cfg = PlannerConfig(laser_stride=10)
+    cfg = PlannerConfig(laser_stride=10, costmap=costmap)
     inp = random_inputs(wt64, 64, 5, cfg, seed=12, dtype=torch.float64)
     w = random_weights(64, seed=13, dtype=torch.float64)
     o32 = SFWPlanner(cfg, wt32).plan(inp, w)
     o64 = SFWPlanner(replace(cfg, dtype="float64"), wt64).plan(inp, w)
-    assert (o32.chosen == o64.chosen).float().mean() >= 0.95
     same = o32.chosen == o64.chosen
-    assert torch.allclose(o32.costs[same].double(), o64.costs[same], atol=1e-3)
+    if costmap == "static":
+        assert same.float().mean() >= 0.95
+        assert torch.allclose(o32.costs[same].double(), o64.costs[same], atol=1e-3)
+    else:
+        assert same.float().mean() >= 0.9
+        other = [0, 1, 2, 4]
+        assert (o32.costs[same][:, other].double() - o64.costs[same][:, other]).abs().median() < 1e-4
 
 
 def test_cheap_prediction_mostly_agrees_with_exact(default_wt):

@@ -15,6 +15,8 @@ from sfw_rl.sim.sfm import SFMParams, robot_interaction
 from sfw_rl.sim.world import load_world
 
 F64 = torch.float64
+# the scalar reference is the reference planner: the static costmap and the bare collision test (no margins)
+REF = dict(costmap="static", safety_margin=0.0, person_margin=0.0)
 
 
 @pytest.fixture(scope="module")
@@ -75,20 +77,20 @@ def _compare(cfg: PlannerConfig, wt, n: int, seed: int) -> tuple[int, list[str]]
 def test_batched_equals_reference_exact(world64):
     """200 random states (0-8 people, random weights in the paper's ranges): same command and source,
     same validity of every candidate, the chosen five costs within 1e-4."""
-    cfg = PlannerConfig(dtype="float64", laser_stride=10, prediction="exact")
+    cfg = PlannerConfig(dtype="float64", laser_stride=10, prediction="exact", **REF)
     grid_rows, problems = _compare(cfg, world64, 200, seed=11)
     assert not problems, "\n".join(problems[:10])
     assert grid_rows > 100  # most rows exercise the grid (the rest: approach, goal, blocked)
 
 
 def test_batched_equals_reference_cheap(world64):
-    cfg = PlannerConfig(dtype="float64", laser_stride=10, prediction="cheap")
+    cfg = PlannerConfig(dtype="float64", laser_stride=10, prediction="cheap", **REF)
     _, problems = _compare(cfg, world64, 60, seed=23)
     assert not problems, "\n".join(problems[:10])
 
 
 def test_batched_equals_reference_sum_mode_all_beams(world64):
     """The other obstacle mode and the full 360-beam scan, on fewer states."""
-    cfg = PlannerConfig(dtype="float64", laser_stride=1, obstacle_mode="sum")
+    cfg = PlannerConfig(dtype="float64", laser_stride=1, obstacle_mode="sum", **REF)
     _, problems = _compare(cfg, world64, 20, seed=5)
     assert not problems, "\n".join(problems[:10])

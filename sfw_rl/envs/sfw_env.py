@@ -16,8 +16,9 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from sfw_rl.planner.config import PlannerConfig
+from sfw_rl.planner.config import PlannerConfig, with_sim_margins
 from sfw_rl.planner.perception import perceive
+from sfw_rl.planner.recovery import RETRY, Recovery
 from sfw_rl.planner.sfw import SFWPlanner
 from sfw_rl.sim import lidar
 from sfw_rl.sim.config import SimConfig
@@ -64,7 +65,8 @@ class SFWEnv(EnvBase):
         sim_cfg = parts.sim
         sim_cfg.seed = parts.seed
         self.sim = Simulator(parts.world, sim_cfg, cfg.batch_size, parts.scenarios, device)
-        self.planner = SFWPlanner(parts.planner, self.sim.wt)
+        self.planner = SFWPlanner(with_sim_margins(parts.planner, sim_cfg), self.sim.wt)
+        self.recovery = Recovery(parts.planner, cfg.batch_size, device)
         self.planner_steps = round(cfg.agent_period * parts.planner.rate_hz)
         self.sim_steps_per_plan = round(1.0 / (parts.planner.rate_hz * sim_cfg.dt))
         f = dict(device=device, dtype=torch.float32)
@@ -132,6 +134,7 @@ class SFWEnv(EnvBase):
         if all_rows:
             self.trace = []
         m = torch.ones(self.batch_size, dtype=torch.bool, device=self.device) if mask is None else mask
+        self.recovery.reset(m, self.sim.state.pose[:, :2], self.sim.state.t)
         self.prev_weights = torch.where(m.unsqueeze(-1), self.w_init, self.prev_weights)
         self.ep_return = torch.where(m, torch.zeros_like(self.ep_return), self.ep_return)
         obs, raw = self._observation(self.sim.scan())
@@ -155,14 +158,17 @@ class SFWEnv(EnvBase):
             ranges = sim.scan()
             step_work = sim.social_work(ranges, self.planner.sfm)
             work = work + step_work
+            hold, event = self.recovery_step(ranges)
             out = self._plan(perceive(sim, ranges, self.parts.planner), weights)
+            cmd = torch.where(hold.unsqueeze(-1), torch.zeros_like(out.cmd), out.cmd)
             if self.trace_enabled:
-                self._record(out.cmd, out.costs, weights, step_work, ranges)
+                self._record(cmd, out.costs, weights, step_work, ranges)
+                self.trace[-1]["recovery_event"] = event.clone()
                 if self.trace_candidates:
                     self.trace[-1]["candidates"] = out.trajectories.float()
                     self.trace[-1]["candidate_costs"] = out.total[:, : out.trajectories.shape[1]].float()
             for _ in range(self.sim_steps_per_plan):
-                sim.step(out.cmd)
+                sim.step(cmd)
         work = work / self.planner_steps
         ranges = sim.scan()
         st = sim.state
@@ -194,6 +200,19 @@ class SFWEnv(EnvBase):
              "done": terminated | truncated, "terminated": terminated, "truncated": truncated},
             batch_size=self.batch_size, device=self.device,
         )
+
+    def recovery_step(self, ranges: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """nav2's progress checker and recovery for this planner cycle (:class:`Recovery`): the rows to
+        stop, and each row's event; rows that retry get a new global path around what the scan shows."""
+        sim = self.sim
+        st = sim.state
+        hold, event = self.recovery.update(st.pose[:, :2], st.t, ~st.done)
+        retry = event == RETRY
+        if bool(retry.any()):
+            pts, hit = sim.laser_points(ranges)
+            near = torch.linalg.vector_norm(pts - st.pose[:, None, :2], dim=-1) <= self.parts.planner.obstacle_max_range
+            sim.replan(retry, pts, hit & near)
+        return hold, event
 
     def _plan(self, inp, weights: torch.Tensor):
         """Plan for the rows still running only: finished rows are frozen until reset, so an evaluation
@@ -238,6 +257,7 @@ class SFWEnv(EnvBase):
         ranges = self.sim.scan()
         self._record(torch.zeros_like(last["cmd"]), torch.zeros_like(last["costs"]), last["weights"],
                      self.sim.social_work(ranges, self.planner.sfm), ranges)
+        self.trace[-1]["recovery_event"] = torch.zeros_like(last["recovery_event"])
         self.trace[-1].update({k: torch.zeros_like(v) for k, v in last.items() if k not in self.trace[-1]})
 
     def _set_seed(self, seed: int | None) -> None:

@@ -77,12 +77,14 @@ def random_inputs(wt: WorldTensors, batch: int, people: int, cfg: PlannerConfig,
     angles = lidar.beam_angles(beams, dev, wt.distance.dtype)
     ranges = lidar.scan(pose.to(wt.distance.dtype), wt.segments, wt.circles, ppos.to(wt.distance.dtype),
                         radius.to(wt.distance.dtype), mask, angles, cfg.laser_range)
-    pts, hit = lidar.points(pose.to(ranges.dtype), ranges, angles, cfg.laser_range)
-    pts, hit = select_laser_points(pts.to(dtype), hit, cfg.laser_stride)
+    scan_pts, scan_hit = lidar.points(pose.to(ranges.dtype), ranges, angles, cfg.laser_range)
+    scan_pts = scan_pts.to(dtype)
+    pts, hit = select_laser_points(scan_pts, scan_hit, cfg.laser_stride)
     if cfg.filter_people_points:
         hit = filter_people_points(pts, hit, ppos, mask, radius)
     return PlannerInput(pose=pose, vel=vel, waypoint=waypoint, goal=goal, people_pos=ppos, people_vel=pvel,
-                        people_mask=mask, people_radius=radius, laser_points=pts, laser_mask=hit)
+                        people_mask=mask, people_radius=radius, laser_points=pts, laser_mask=hit,
+                        scan_points=scan_pts, scan_mask=scan_hit)
 
 
 def random_weights(batch: int, seed: int = 0, dtype: torch.dtype = torch.float32) -> torch.Tensor:

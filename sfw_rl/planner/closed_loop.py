@@ -15,6 +15,7 @@ import torch
 from torch import Tensor
 
 from .perception import perceive
+from .recovery import RECOVERY, RETRY, Recovery
 from .sfw import SFWPlanner
 
 
@@ -31,6 +32,7 @@ class DriveResult:
     path_length: Tensor  # m, sum of |dx| while active
     mean_speed: Tensor  # m/s, mean linear velocity over active steps
     min_person_gap: Tensor  # m, smallest robot-person distance minus both radii (inf: nobody there)
+    recoveries: Tensor | None = None  # long, nav2-style recoveries (progress check failed) per row
     record: dict[str, Tensor] | None = None  # per simulator step, [N, B, ...]
 
 
@@ -53,7 +55,7 @@ def drive(sim, planner: SFWPlanner, weights: Tensor | Callable[[object], Tensor]
     """
     cfg = planner.cfg
     dt = sim.cfg.dt
-    hold = control_hold(cfg.rate_hz, dt)
+    steps_per_plan = control_hold(cfg.rate_hz, dt)
     st = sim.state
     b = st.pose.shape[0]
     dev = st.pose.device
@@ -64,26 +66,38 @@ def drive(sim, planner: SFWPlanner, weights: Tensor | Callable[[object], Tensor]
     min_gap = torch.full((b,), float("inf"), device=dev)
     stopped = torch.zeros(b, dtype=torch.bool, device=dev)  # by max_time
     rec: dict[str, list[Tensor]] = {k: [] for k in ("t", "pose", "vel", "cmd", "people_pos", "people_vel",
-                                                    "people_mask", "weights", "costs", "source", "active")}
+                                                    "people_mask", "weights", "costs", "source", "active",
+                                                    "recovery_event")}
+    recovery = Recovery(cfg, b, dev)
+    recovery.reset(torch.ones(b, dtype=torch.bool, device=dev), st.pose[:, :2], st.t)
+    recoveries = torch.zeros(b, dtype=torch.long, device=dev)
     n_steps = 0
     while True:
         active = ~st.done & ~stopped
         if not bool(active.any()):
             break
         ranges = sim.scan()
+        hold, event = recovery.update(st.pose[:, :2], st.t, active)
+        recoveries = recoveries + (event == RECOVERY).long()
+        if bool((event == RETRY).any()):
+            pts, hit = sim.laser_points(ranges)
+            near = torch.linalg.vector_norm(pts - st.pose[:, None, :2], dim=-1) <= float(cfg.obstacle_max_range)
+            sim.replan(event == RETRY, pts, hit & near)
         w = weights(st) if callable(weights) else weights
         w = torch.as_tensor(w, device=planner.device, dtype=planner.dtype)
         if w.ndim == 1:
             w = w.expand(b, -1)
         out = planner.plan(perceive(sim, ranges, cfg), w)
         cmd = out.cmd.to(dev, torch.float32)
-        for _ in range(hold):
+        cmd = torch.where(hold.unsqueeze(-1), torch.zeros_like(cmd), cmd)
+        for k in range(steps_per_plan):
             active = ~st.done & ~stopped
             if record:
                 for key, val in (("t", st.t), ("pose", st.pose), ("vel", st.vel), ("cmd", cmd),
                                  ("people_pos", st.ped_pos), ("people_vel", st.ped_vel),
                                  ("people_mask", st.ped_mask), ("weights", w), ("costs", out.costs),
-                                 ("source", out.source), ("active", active)):
+                                 ("source", out.source), ("active", active),
+                                 ("recovery_event", event if k == 0 else torch.zeros_like(event))):
                     rec[key].append(val.clone())
             before = st.pose[:, :2].clone()
             st = sim.step(cmd)
@@ -102,6 +116,7 @@ def drive(sim, planner: SFWPlanner, weights: Tensor | Callable[[object], Tensor]
         success=st.reached & ~st.collided, reached=st.reached.clone(), collided_wall=st.collided_wall.clone(),
         collided_person=st.collided_person.clone(), timed_out=timed_out, time=st.t - start_t,
         path_length=path, mean_speed=speed_sum / active_steps.clamp(min=1), min_person_gap=min_gap,
+        recoveries=recoveries,
     )
     if record and n_steps:
         result.record = {k: torch.stack(v) for k, v in rec.items()}

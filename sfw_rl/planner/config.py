@@ -1,16 +1,17 @@
 """Structured configuration of the SFW planner (Hydra schema of the ``planner`` group).
 
 Defaults are the paper's controller parameters and, where the paper is silent, the official planner
-configuration (``shared/reference/sfw-reference.md`` section 2). ``conf/planner/sfw.yaml`` and
+and nav2 configuration; docs/planner.md lists them and every departure. ``conf/planner/sfw.yaml`` and
 ``conf/planner/dwa.yaml`` list the same keys; the DWA baseline is this planner with the social weight 0.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, is_dataclass, replace
 
 PREDICTIONS = ("exact", "cheap")
+COSTMAPS = ("laser", "static", "both")
 OBSTACLE_MODES = ("sum", "mean", "nearest")
 DTYPES = ("float32", "float64")
 # Project-wide order of the five cost weights (and of the agent's action).
@@ -43,6 +44,7 @@ class PlannerConfig:
     sim_time: float = 2.5
     sim_granularity: float = 0.25  # rollout step; the step count is round(sim_time / sim_granularity)
     prediction: str = "exact"  # exact: people predicted per candidate; cheap: once per row, shared
+    predict_standing: bool = True  # standing / still-waiting people stay in place in the prediction
 
     # path following and goal handling
     wp_tolerance: float = 2.0
@@ -61,10 +63,28 @@ class PlannerConfig:
     laser_stride: int = 5  # every k-th beam (1 = all 360): 5x less work, 99% same decisions (docs/planner.md)
     filter_people_points: bool = True  # drop hits within people_radius of a perceived person
 
-    # Nav2-style costmap over the world's distance field
+    # collision geometry (sfw_rl.sim.collision), shared with the simulator: a rollout state is rejected when
+    # the robot is within the simulator's margin plus safety_margin of a person or a wall
+    person_margin: float = 0.02  # = sim.person_margin (the env copies it)
+    wall_margin: float = 0.0  # = sim.wall_margin (the env copies it)
+    safety_margin: float = 0.05  # extra gap the planner keeps on top of the simulator's margins
+
+    # Nav2-style costmap: laser (obstacle layer marked from the scan + inflation, rolling window; the
+    # paper's nav2 config), static (inflated world distance field) or both (the larger cost)
+    costmap: str = "laser"
+    costmap_size: float = 5.0  # rolling window side, metres
+    costmap_resolution: float = 0.05
+    obstacle_max_range: float = 2.5  # hits farther than this do not mark
     inflation_radius: float = 0.55
     cost_scaling: float = 3.0
     inscribed_radius: float | None = None  # None = robot_radius
+
+    # nav2 progress checker and recovery around the controller (sfw_rl.planner.recovery)
+    recovery: bool = True
+    progress_distance: float = 0.5  # the robot must move this far ...
+    progress_time: float = 10.0  # ... within this long, else the controller fails
+    recovery_wait: float = 5.0  # recovery: cancel (stop), wait, clear costmaps, retry
+    max_recoveries: int = 6  # retries before the navigation fails (the episode ends as a failure)
 
     # SFM used for the social work and the prediction (the reference read these and never applied them)
     obstacle_mode: str = "mean"  # over laser points: sum | mean | nearest
@@ -87,6 +107,18 @@ class PlannerConfig:
         validate_planner_config(self)
 
 
+def with_sim_margins(cfg, sim_cfg):
+    """``cfg`` with the simulator's collision margins (``person_margin``, ``wall_margin``), so the planner's
+    hit test uses the simulator's collision geometry (plus its own ``safety_margin``). A dataclass is
+    copied; another config node is changed in place."""
+    values = dict(person_margin=float(sim_cfg.person_margin), wall_margin=float(sim_cfg.wall_margin))
+    if is_dataclass(cfg):
+        return replace(cfg, **values)
+    for k, v in values.items():
+        setattr(cfg, k, v)
+    return cfg
+
+
 def rollout_steps(cfg) -> int:
     """Rollout steps T = round(sim_time / sim_granularity), at least 1 (works on OmegaConf nodes too)."""
     return max(1, int(round(cfg.sim_time / cfg.sim_granularity)))
@@ -105,13 +137,15 @@ def validate_planner_config(cfg) -> None:
     """Checks of :class:`PlannerConfig` (also accepts an OmegaConf node with the same keys)."""
     positive = ("rate_hz", "v_max", "w_max", "max_trans_acc", "max_rot_acc", "sim_time", "sim_granularity",
                 "wp_tolerance", "approach_distance", "robot_radius", "people_radius", "people_velocity",
-                "perception_range", "laser_range", "cost_scaling")
+                "perception_range", "laser_range", "cost_scaling", "costmap_size", "costmap_resolution",
+                "obstacle_max_range", "progress_distance", "progress_time")
     for name in positive:
         v = getattr(cfg, name)
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
             raise _fail(name, f"must be > 0, got {v!r}")
     nonneg = ("v_min", "min_rot_vel", "xy_goal_tolerance", "naive_goal_time", "inflation_radius", "tie_eps",
-              "sfm_goal_weight", "sfm_obstacle_weight", "sfm_people_weight")
+              "sfm_goal_weight", "sfm_obstacle_weight", "sfm_people_weight", "person_margin", "safety_margin",
+              "recovery_wait")
     for name in nonneg:
         v = getattr(cfg, name)
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
@@ -126,6 +160,12 @@ def validate_planner_config(cfg) -> None:
         raise _fail("n_w", f"must be odd and >= 1 (symmetric around 0), got {cfg.n_w}")
     if cfg.laser_stride < 1:
         raise _fail("laser_stride", f"must be >= 1, got {cfg.laser_stride}")
+    if cfg.costmap not in COSTMAPS:
+        raise _fail("costmap", f"expected one of {COSTMAPS}, got {cfg.costmap!r}")
+    if cfg.max_recoveries < 0:
+        raise _fail("max_recoveries", f"must be >= 0, got {cfg.max_recoveries}")
+    if not math.isfinite(cfg.wall_margin):
+        raise _fail("wall_margin", f"must be finite, got {cfg.wall_margin!r}")
     if cfg.prediction not in PREDICTIONS:
         raise _fail("prediction", f"expected one of {PREDICTIONS}, got {cfg.prediction!r}")
     if cfg.obstacle_mode not in OBSTACLE_MODES:

@@ -3,8 +3,8 @@
 One call scores every candidate (v, w) of every row at once. Rows ``B``, candidates ``C``, people ``P``
 and laser points ``R`` are tensor dimensions; the only Python loop runs over the ``T`` rollout steps
 (10 by default), because each step depends on the previous one. The algorithm is the reference's
-(``shared/reference/sfw-reference.md`` section 2) with its four known defects fixed; docs/planner.md
-lists every choice. The SFM comes from :mod:`sfw_rl.sim.sfm`, the same functions that move the
+with its four known defects fixed; docs/planner.md gives the algorithm and lists every choice and every
+departure from the reference and from nav2. The SFM comes from :mod:`sfw_rl.sim.sfm`, the same functions that move the
 simulator's pedestrians, so prediction and simulation cannot drift apart.
 
 The DWA baseline is this planner with the social weight ``w_s = 0``.
@@ -18,6 +18,7 @@ from dataclasses import dataclass, fields, replace
 import torch
 from torch import Tensor
 
+from sfw_rl.sim.collision import person_contact
 from sfw_rl.sim.maps import WorldTensors
 from sfw_rl.sim.sfm import (
     SFMParams,
@@ -30,6 +31,7 @@ from sfw_rl.sim.sfm import (
 )
 
 from .config import WEIGHT_NAMES, inscribed_radius, rollout_steps, validate_planner_config
+from .costmap import LocalCostmap
 from .perception import PlannerInput
 
 # Where a command came from (PlannerOutput.source).
@@ -161,6 +163,16 @@ class SFWPlanner:
         self.grid_shape = tuple(distance.shape)
         self.cost_grid = costmap_from_distance(distance, inscribed_radius(cfg), float(cfg.inflation_radius),
                                                float(cfg.cost_scaling)).reshape(-1)
+        self.distance_grid = distance.reshape(-1)  # the map's wall clearance, for the collision test
+        self.costmap_mode = str(cfg.costmap)
+        self.local_costmap = LocalCostmap(float(cfg.costmap_size), float(cfg.costmap_resolution),
+                                          float(cfg.inflation_radius), inscribed_radius(cfg),
+                                          float(cfg.cost_scaling), float(cfg.obstacle_max_range),
+                                          float(cfg.v_max) * float(cfg.sim_time), self.device, self.dtype,
+                                          bool(cfg.compile))
+        # the collision geometry (sfw_rl.sim.collision): the simulator's margins plus the safety margin
+        self.person_reach = float(cfg.person_margin) + float(cfg.safety_margin)
+        self.wall_reach = float(cfg.robot_radius) + float(cfg.wall_margin) + float(cfg.safety_margin)
         self._step = torch.compile(self._step_impl, dynamic=True) if cfg.compile else self._step_impl
         self._cheap = torch.compile(self._cheap_step_impl, dynamic=True) if cfg.compile else self._cheap_step_impl
 
@@ -181,21 +193,29 @@ class SFWPlanner:
 
     def cell_cost_xy(self, x: Tensor, y: Tensor) -> Tensor:
         """:meth:`cell_cost` at points (x, y) [...]."""
+        cost, _ = self._static_xy(x, y)
+        return cost
+
+    def _static_xy(self, x: Tensor, y: Tensor) -> tuple[Tensor, Tensor]:
+        """Static costmap cost (inf when lethal or off the map) and map clearance (0 off the map) at (x, y)."""
         h, w = self.grid_shape
         col = torch.floor((x - self.origin[0]) / self.resolution).long()
         row = torch.floor((y - self.origin[1]) / self.resolution).long()
         x0, y0, x1, y1 = self.bounds
         inside = (row >= 0) & (row < h) & (col >= 0) & (col < w) & (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
-        cost = self.cost_grid[row.clamp(0, h - 1) * w + col.clamp(0, w - 1)]
-        return torch.where(inside, cost, torch.full_like(cost, math.inf))
+        idx = row.clamp(0, h - 1) * w + col.clamp(0, w - 1)
+        cost = torch.where(inside, self.cost_grid[idx], torch.full_like(x, math.inf))
+        clearance = torch.where(inside, self.distance_grid[idx], torch.zeros_like(x))
+        return cost, clearance
 
     def people_step(self, px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, gx: Tensor, gy: Tensor, mask: Tensor,
-                    rfx: Tensor, rfy: Tensor, pairs: tuple[Tensor, Tensor, Tensor]
+                    rfx: Tensor, rfy: Tensor, pairs: tuple[Tensor, Tensor, Tensor], moving: Tensor | None = None
                     ) -> tuple[Tensor, Tensor, Tensor, Tensor]:
         """Advance predicted people (per axis, [...,P]) one rollout step under the SFM: naive goal (gx, gy),
         the other perceived people (each pair once) and the force (rfx, rfy) of the robot as an agent,
         all from the state at the start of the step. ``pairs``: :func:`upper_pairs` of P (an argument, so a
-        compiled step does not specialise on the people count). Unperceived slots keep zero velocity."""
+        compiled step does not specialise on the people count). Unperceived slots, and standing people
+        (``moving`` False: static, or waiting out a start delay), keep zero velocity and stay in place."""
         p, v0 = self.people_sfm, float(self.cfg.people_velocity)
         fx, fy = goal_force_xy(px, py, vx, vy, gx, gy, v0, p)
         mx, my = mutual_social_force(px, py, vx, vy, mask, p, pairs)
@@ -203,7 +223,8 @@ class SFWPlanner:
         vy = vy + (fy + my + rfy) * self.dt
         scale = (v0 / torch.sqrt(vx * vx + vy * vy).clamp(min=1e-12)).clamp(max=1.0)
         zero = torch.zeros_like(vx)
-        vx, vy = torch.where(mask, vx * scale, zero), torch.where(mask, vy * scale, zero)
+        free = mask if moving is None else mask & moving
+        vx, vy = torch.where(free, vx * scale, zero), torch.where(free, vy * scale, zero)
         return px + vx * self.dt, py + vy * self.dt, vx, vy
 
     def _pairs(self, n: int) -> tuple[Tensor, Tensor, Tensor]:
@@ -220,7 +241,8 @@ class SFWPlanner:
 
     def _step_impl(self, x: Tensor, y: Tensor, th: Tensor, v: Tensor, w: Tensor, vc: Tensor, wc: Tensor,
                    px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, rfx: Tensor, rfy: Tensor, gx: Tensor,
-                   gy: Tensor, mask: Tensor, radius: Tensor, ptx: Tensor, pty: Tensor, pts_mask: Tensor,
+                   gy: Tensor, mask: Tensor, moving: Tensor, radius: Tensor, ptx: Tensor, pty: Tensor,
+                   pts_mask: Tensor, lcost: Tensor, lox: Tensor, loy: Tensor,
                    pairs: tuple[Tensor, Tensor, Tensor], predict: bool, social: bool) -> tuple[Tensor, ...]:
         """One rollout step of every candidate [B,K]: move the people (``predict``: per candidate, under
         the robot's force ``rf`` from the start of the step), ramp the velocity toward the sample under
@@ -228,23 +250,31 @@ class SFWPlanner:
 
         Returns the new robot state (x, y, th, v, w), people state (px, py, vx, vy), the robot's force on
         the people at the new state (the next step's ``rf``), and the step's normalised costmap cost,
-        validity (on the map, not lethal, no person hit) and social work, each [B,K].
+        validity (on the map, not lethal, no wall or person within the collision geometry's reach) and
+        social work, each [B,K]. The costmap is the static one, the laser one (``lcost`` from
+        :class:`LocalCostmap`, region origin ``lox, loy``) or the larger of both (``planner.costmap``).
         """
         cfg, dt = self.cfg, self.dt
         rr = float(cfg.robot_radius)
         av, aw = float(cfg.max_trans_acc) * dt, float(cfg.max_rot_acc) * dt
         if predict:
-            px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy, pairs)
+            px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy, pairs, moving)
         v = v + (vc - v).clamp(-av, av)
         w = w + (wc - w).clamp(-aw, aw)
         mid = th + 0.5 * w * dt  # midpoint unicycle, as the simulator integrates
         x = x + v * torch.cos(mid) * dt
         y = y + v * torch.sin(mid) * dt
         th = wrap_angle(th + w * dt)
-        cost = self.cell_cost_xy(x, y)
-        ok = torch.isfinite(cost)
-        gx_, gy_ = x.unsqueeze(-1) - px, y.unsqueeze(-1) - py
-        hit = (gx_ * gx_ + gy_ * gy_ <= (rr + radius) ** 2) & mask
+        static_cost, clearance = self._static_xy(x, y)
+        mode = self.costmap_mode
+        if mode == "static":
+            cost = static_cost
+        else:
+            laser_cost = self.local_costmap.lookup(lcost, lox, loy, x, y)
+            cost = laser_cost if mode == "laser" else torch.maximum(laser_cost, static_cost)
+        # off the map the clearance is 0, so the wall test also rejects leaving the map
+        ok = torch.isfinite(cost) & (clearance >= self.wall_reach)
+        hit = person_contact(x, y, px, py, rr, radius, self.person_reach, mask)
         ok = ok & ~hit.any(-1)
         work = torch.zeros_like(x)
         if predict or social:
@@ -277,8 +307,8 @@ class SFWPlanner:
         """Roll out candidates ``cands`` [B,K,2] from every row's state and score them.
 
         Returns ``terms`` [B,K,5] (C_d, C_h, C_v, C_o, C_s), ``valid`` [B,K] and, if asked, ``xy``
-        [B,K,T,2]. ``social=False`` skips the social work (C_s = 0), which changes no decision when every
-        row's w_s is 0.
+        [B,K,T,2] and the predicted people ``people`` [B,K,T,P,2] (P after compaction). ``social=False``
+        skips the social work (C_s = 0), which changes no decision when every row's w_s is 0.
         """
         cfg = self.cfg
         b, k = cands.shape[:2]
@@ -291,6 +321,7 @@ class SFWPlanner:
         vc, wc = cands[..., 0].contiguous(), cands[..., 1].contiguous()
         # people and laser points per axis, [B,1,P] / [B,1,R]: shared by the candidates until they diverge
         mask = inp.people_mask.unsqueeze(1)
+        moving = ~inp.standing().unsqueeze(1)
         radius = inp.people_radius.unsqueeze(1)
         px, py = (inp.people_pos[..., i].unsqueeze(1) for i in range(2))
         vx, vy = (inp.people_vel[..., i].unsqueeze(1) for i in range(2))
@@ -298,6 +329,7 @@ class SFWPlanner:
         gx, gy = px + t_goal * vx, py + t_goal * vy  # naive goals
         ptx, pty = (inp.laser_points[..., i].unsqueeze(1) for i in range(2))
         pts_mask = inp.laser_mask.unsqueeze(1)
+        lcost, lox, loy = self.laser_costmap(inp)
         pairs = self._pairs(px.shape[-1])
         # the robot's force on the people at the start (every candidate starts from the same state)
         x0, y0, th0, v0 = x[:, :1], y[:, :1], th[:, :1], v[:, :1]
@@ -306,24 +338,25 @@ class SFWPlanner:
         if exact:  # per-candidate people from the start: one layout, so one compiled graph for every step
             px, py, vx, vy, rfx, rfy = (t.expand(b, k, t.shape[-1]).contiguous() for t in (px, py, vx, vy, rfx, rfy))
         else:  # cheap: one prediction per row, the robot keeping its current velocity
-            seq = self._cheap_prediction(inp, px, py, vx, vy, gx, gy, mask, rfx, rfy, pairs)
+            seq = self._cheap_prediction(inp, px, py, vx, vy, gx, gy, mask, moving, rfx, rfy, pairs)
             rf0 = rfx, rfy
         valid = torch.ones(shape, dtype=torch.bool, device=dev)
         cost_sum = torch.zeros(shape, device=dev, dtype=dt_)
         work_sum = torch.zeros(shape, device=dev, dtype=dt_)
-        xy = []
+        xy, people = [], []
         for step in range(self.steps):
             if not exact:  # the step's own robot force is unused; passing rf0 keeps one layout
                 px, py, vx, vy = seq[step]
                 rfx, rfy = rf0
             x, y, th, v, w, px, py, vx, vy, rfx, rfy, cost, ok, work = self._step(
-                x, y, th, v, w, vc, wc, px, py, vx, vy, rfx, rfy, gx, gy, mask, radius, ptx, pty, pts_mask,
-                pairs, exact, social)
+                x, y, th, v, w, vc, wc, px, py, vx, vy, rfx, rfy, gx, gy, mask, moving, radius, ptx, pty,
+                pts_mask, lcost, lox, loy, pairs, exact, social)
             valid = valid & ok
             cost_sum = cost_sum + torch.where(ok, cost, torch.zeros_like(cost))
             work_sum = work_sum + work
             if trajectories:
                 xy.append(torch.stack((x, y), -1))
+                people.append(torch.stack((px.expand(b, k, px.shape[-1]), py.expand(b, k, py.shape[-1])), -1))
         d = inp.waypoint.unsqueeze(1) - torch.stack((x, y), -1)
         c_d = (d * d).sum(-1)
         c_h = wrap_angle(torch.atan2(d[..., 1], d[..., 0]) - th).abs() / math.pi
@@ -333,11 +366,12 @@ class SFWPlanner:
         out = {"terms": torch.stack((c_d, c_h, c_v, c_o, c_s), -1), "valid": valid}
         if trajectories:
             out["xy"] = torch.stack(xy, 2)
+            out["people"] = torch.stack(people, 2)  # [B,K,T,P,2] predicted people at each step
         return out
 
     def _cheap_prediction(self, inp: PlannerInput, px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, gx: Tensor,
-                          gy: Tensor, mask: Tensor, rfx: Tensor, rfy: Tensor, pairs: tuple[Tensor, Tensor, Tensor]
-                          ) -> list[tuple[Tensor, ...]]:
+                          gy: Tensor, mask: Tensor, moving: Tensor, rfx: Tensor, rfy: Tensor,
+                          pairs: tuple[Tensor, Tensor, Tensor]) -> list[tuple[Tensor, ...]]:
         """People states (px, py, vx, vy) [B,1,P] after each step, predicted once per row against a robot
         that keeps its current (v, w): shared by all candidates, so the SFM runs per row, not per candidate.
         ``rf`` is the robot's force on the people at the start."""
@@ -345,17 +379,17 @@ class SFWPlanner:
         v, w = inp.vel[:, 0:1], inp.vel[:, 1:2]
         seq = []
         for _ in range(self.steps):
-            x, y, th, px, py, vx, vy, rfx, rfy = self._cheap(x, y, th, v, w, px, py, vx, vy, gx, gy, mask, rfx, rfy,
-                                                             pairs)
+            x, y, th, px, py, vx, vy, rfx, rfy = self._cheap(x, y, th, v, w, px, py, vx, vy, gx, gy, mask, moving,
+                                                             rfx, rfy, pairs)
             seq.append((px, py, vx, vy))
         return seq
 
     def _cheap_step_impl(self, x: Tensor, y: Tensor, th: Tensor, v: Tensor, w: Tensor, px: Tensor, py: Tensor,
-                         vx: Tensor, vy: Tensor, gx: Tensor, gy: Tensor, mask: Tensor, rfx: Tensor, rfy: Tensor,
-                         pairs: tuple[Tensor, Tensor, Tensor]) -> tuple[Tensor, ...]:
+                         vx: Tensor, vy: Tensor, gx: Tensor, gy: Tensor, mask: Tensor, moving: Tensor, rfx: Tensor,
+                         rfy: Tensor, pairs: tuple[Tensor, Tensor, Tensor]) -> tuple[Tensor, ...]:
         """One step of the cheap prediction: people under the robot's force, then the robot at constant
         (v, w), then the robot's force on the people at the new state."""
-        px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy, pairs)
+        px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy, pairs, moving)
         mid = th + 0.5 * w * self.dt
         x, y = x + v * torch.cos(mid) * self.dt, y + v * torch.sin(mid) * self.dt
         th = wrap_angle(th + w * self.dt)
@@ -369,11 +403,25 @@ class SFWPlanner:
         """The same input with unperceived people and laser misses dropped where no row needs them (at
         least two slots of each when compiled, so one graph serves every count)."""
         minimum = 2 if self.cfg.compile else 0
-        pm, ppos, pvel, prad = compact(inp.people_mask, inp.people_pos, inp.people_vel, inp.people_radius,
-                                       minimum=minimum)
+        pm, ppos, pvel, prad, pstand = compact(inp.people_mask, inp.people_pos, inp.people_vel, inp.people_radius,
+                                               inp.standing(), minimum=minimum)
         lm, pts = compact(inp.laser_mask, inp.laser_points, minimum=minimum)
         return replace(inp, people_mask=pm, people_pos=ppos, people_vel=pvel, people_radius=prad,
-                       laser_mask=lm, laser_points=pts)
+                       people_standing=pstand, laser_mask=lm, laser_points=pts)
+
+    def laser_costmap(self, inp: PlannerInput) -> tuple[Tensor, Tensor, Tensor]:
+        """The laser costmap of every row (:class:`LocalCostmap`): costs [B, side^2] and region origin
+        [B,1] x2. Marked from ``inp.scan_points`` (every beam), or from the laser points when the input
+        carries no scan; a one-cell dummy with ``planner.costmap: static``."""
+        b = inp.batch_size
+        if self.costmap_mode == "static":
+            z = torch.zeros(b, 1, device=self.device, dtype=self.dtype)
+            return z, z, z
+        if inp.scan_points is not None:
+            pts, m = inp.scan_points, inp.scan_mask
+        else:
+            pts, m = inp.laser_points, inp.laser_mask
+        return self.local_costmap.build(inp.pose, pts, m)
 
     @torch.no_grad()
     def plan(self, inp: PlannerInput, weights: Tensor, trajectories: bool = False) -> PlannerOutput:

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sfw_rl.planner.recovery import FAILED, RECOVERY, RETRY
 from sfw_rl.record.episode import EpisodeRecord
 from sfw_rl.record.mcap_writer import write_episode
 
@@ -71,6 +72,18 @@ def _events(
         gap = gap - people_radius - robot_radius
         hit = tr["people_mask"][last, i] & (gap < person_margin + _CONTACT_SLACK)
         events += [(float(t[last]), f"collision with person {j}") for j in np.flatnonzero(hit)]
+    if "recovery_event" in tr:  # nav2-style progress checker and recovery (sfw_rl.planner.recovery)
+        codes = tr["recovery_event"][:n, i]
+        count = 0
+        for k in np.flatnonzero(codes):
+            code = int(codes[k])
+            if code == RECOVERY:
+                count += 1
+                events.append((float(t[k]), f"progress check failed: recovery {count} (stop, wait)"))
+            elif code == RETRY:
+                events.append((float(t[k]), f"recovery {count}: costmaps cleared, global path re-planned, retry"))
+            elif code == FAILED:
+                events.append((float(t[k]), f"navigation failed after {count} recoveries (robot stops)"))
     if success:
         events.append((float(t[n - 1]), "goal reached"))
     if timeout:

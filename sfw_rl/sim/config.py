@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-ROBOT_MODES = ("obstacle", "agent", "ignore")
+ROBOT_MODES = ("obstacle", "agent", "both", "ignore")
 
 
 @dataclass
@@ -26,7 +26,9 @@ class LidarConfig:
 
 @dataclass
 class PeopleConfig:
-    robot_mode: str = "obstacle"  # how pedestrians treat the robot: obstacle | agent | ignore
+    robot_mode: str = "obstacle"  # how pedestrians treat the robot: obstacle | agent | both | ignore
+    robot_evasion: float = 0.0  # obstacle mode: sideways part of the robot's repulsion, x its strength
+    robot_clearance: float = 0.0  # obstacle mode: the gap people keep to the robot, added to their radius
     social_weight: float = 2.1  # A of the pedestrians' own SFM (HuNavSim uses 5.0)
     obstacle_mode: str = "sum"  # sum | mean | nearest over wall points
     goal_radius: float = 0.3  # a waypoint counts as reached within this distance

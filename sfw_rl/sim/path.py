@@ -42,6 +42,7 @@ class GridPlanner:
         self.free = self.clear > robot_radius
         penalty = clearance_weight * np.exp(-clearance_scale * np.maximum(self.clear - robot_radius, 0.0))
         self.cell_cost = 1.0 + penalty
+        self.clearance_weight, self.clearance_scale = clearance_weight, clearance_scale
         self._cache: dict[tuple[int, int, int, int], np.ndarray] = {}
 
     def cell(self, xy) -> tuple[int, int]:
@@ -50,12 +51,13 @@ class GridPlanner:
     def centre(self, rc: tuple[int, int]) -> tuple[float, float]:
         return (self.origin[0] + (rc[1] + 0.5) * self.res, self.origin[1] + (rc[0] + 0.5) * self.res)
 
-    def _nearest_free(self, rc: tuple[int, int]) -> tuple[int, int] | None:
-        h, w = self.free.shape
+    def _nearest_free(self, rc: tuple[int, int], free: np.ndarray | None = None) -> tuple[int, int] | None:
+        free = self.free if free is None else free
+        h, w = free.shape
         r, c = rc
         for rad in range(0, 6):
             r0, r1, c0, c1 = max(r - rad, 0), min(r + rad + 1, h), max(c - rad, 0), min(c + rad + 1, w)
-            window = self.free[r0:r1, c0:c1]
+            window = free[r0:r1, c0:c1]
             if window.any():
                 rr, cc = np.nonzero(window)
                 k = np.argmin((rr + r0 - r) ** 2 + (cc + c0 - c) ** 2)
@@ -73,8 +75,37 @@ class GridPlanner:
         pts[0], pts[-1] = start[:2], goal[:2]
         return pts
 
-    def _astar(self, s, g, start, goal) -> np.ndarray:
-        fs, fg = self._nearest_free(s), self._nearest_free(g)
+    def plan_around(self, start, goal, points: np.ndarray, robot_radius: float, reach: float = 1.0) -> np.ndarray:
+        """:meth:`plan` on this grid with the obstacle ``points`` [K,2] (e.g. the laser's hits) added: cells
+        within ``robot_radius`` of a point are blocked and the clearance cost counts the points too (within
+        ``reach``). Not cached: the points change every time. Raises :class:`PathError`."""
+        free, cost = self.free, self.cell_cost
+        if len(points):
+            h, w = self.free.shape
+            n = int(math.ceil(reach / self.res))
+            off = np.arange(-n, n + 1)
+            rc = np.floor((np.asarray(points)[:, ::-1] - np.asarray(self.origin)[::-1]) / self.res).astype(np.int64)
+            rr = (rc[:, 0, None, None] + off[None, :, None]).repeat(len(off), 2)
+            cc = (rc[:, 1, None, None] + off[None, None, :]).repeat(len(off), 1)
+            cy = self.origin[1] + (rr + 0.5) * self.res
+            cx = self.origin[0] + (cc + 0.5) * self.res
+            d = np.hypot(cx - np.asarray(points)[:, 0, None, None], cy - np.asarray(points)[:, 1, None, None])
+            ok = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w) & (d <= reach)
+            clear = self.clear.copy()
+            np.minimum.at(clear, (rr[ok], cc[ok]), d[ok])
+            free = clear > robot_radius
+            penalty = self.clearance_weight * np.exp(-self.clearance_scale * np.maximum(clear - robot_radius, 0.0))
+            cost = 1.0 + penalty
+        cells = self._astar(self.cell(start), self.cell(goal), start, goal, free, cost)
+        pts = np.array([self.centre(tuple(rc)) for rc in cells], dtype=np.float64)
+        pts[0], pts[-1] = start[:2], goal[:2]
+        return pts
+
+    def _astar(self, s, g, start, goal, free: np.ndarray | None = None, cost: np.ndarray | None = None
+               ) -> np.ndarray:
+        free = self.free if free is None else free
+        cost = self.cell_cost if cost is None else cost
+        fs, fg = self._nearest_free(s, free), self._nearest_free(g, free)
         if fs is None or fg is None:
             which = "start" if fs is None else "goal"
             raise PathError(f"global path: {which} {tuple(np.round(start if fs is None else goal, 2))} "
@@ -85,7 +116,6 @@ class GridPlanner:
         parent = -np.ones((h, w), dtype=np.int64)
         best[fs] = 0.0
         heap = [(0.0, 0.0, fs[0], fs[1])]
-        cost, free = self.cell_cost, self.free
         while heap:
             _, gcost, r, c = heapq.heappop(heap)
             if (r, c) == fg:

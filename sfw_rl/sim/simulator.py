@@ -15,10 +15,11 @@ import torch
 from torch import Tensor
 
 from . import lidar
+from .collision import person_contact, wall_contact
 from .config import SimConfig
 from .geometry import crosses_segments, nearest_on_circles
 from .maps import WorldTensors, build_world_tensors, nearest_wall_points, obstacle_distance
-from .path import GridPlanner, lookahead, pad_paths
+from .path import GridPlanner, PathError, lookahead, pad_paths
 from .scenarios import ScenarioBank
 from .sfm import (
     SFMParams,
@@ -208,11 +209,17 @@ class Simulator:
         vel = self.state.vel if vel is None else vel
         return vel[:, :1] * torch.stack((torch.cos(pose[:, 2]), torch.sin(pose[:, 2])), -1)
 
+    def standing(self, st: SimState | None = None) -> Tensor:
+        """[B,P] bool: people who stand still this step (``behaviour: static``, or still waiting out their
+        start ``delay``); the simulator keeps them in place and the planner's prediction does too."""
+        st = self.state if st is None else st
+        return st.ped_static | (st.t.unsqueeze(-1) < st.ped_delay)
+
     def pedestrian_forces(self, st: SimState) -> Tensor:
         """Total SFM force [B,P,2] on each pedestrian: goal + social + obstacles (+ the robot)."""
         b, p = st.ped_mask.shape
         target = st.ped_waypoints.gather(2, st.ped_wp_idx.view(b, p, 1, 1).expand(b, p, 1, 2)).squeeze(2)
-        waiting = st.ped_static | (st.t.unsqueeze(-1) < st.ped_delay)
+        waiting = self.standing(st)
         target = torch.where(waiting.unsqueeze(-1), st.ped_pos, target)  # inside goal radius: brake
         force = goal_force(st.ped_pos, st.ped_vel, target, st.ped_speed, self.sfm)
 
@@ -221,7 +228,7 @@ class Simulator:
         # each unordered pedestrian pair once (the force is antisymmetric)
         sx, sy = mutual_social_force(pos[..., 0], pos[..., 1], vel[..., 0], vel[..., 1], st.ped_mask, self.sfm,
                                      upper_pairs(p, self.device))
-        if mode == "agent":
+        if mode in ("agent", "both"):
             robot_vel = self.robot_world_velocity(st.pose, st.vel)
             rx, ry, _, _ = robot_on_people_xy(st.pose[:, 0], st.pose[:, 1], robot_vel[:, 0], robot_vel[:, 1],
                                               pos[..., 0], pos[..., 1], vel[..., 0], vel[..., 1], st.ped_mask,
@@ -232,13 +239,26 @@ class Simulator:
         pts = [nearest_wall_points(st.ped_pos, self.wt)]
         if self.wt.circles.shape[0]:
             pts.append(nearest_on_circles(st.ped_pos, self.wt.circles))
-        if mode == "obstacle":
-            robot_circle = torch.cat((st.pose[:, None, :2], torch.full((b, 1, 1), self.cfg.robot.radius,
-                                                                        device=self.device)), -1)
-            pts.append(_nearest_on_batched_circle(st.ped_pos, robot_circle))
         points = torch.cat(pts, dim=-2)  # [B,P,K,2]
         force = force + obstacle_force(st.ped_pos, st.ped_radius, points, None, self.sfm)
+        if mode in ("obstacle", "both"):
+            force = force + self.robot_obstacle_force(st)
         return torch.where(st.ped_mask.unsqueeze(-1), force, torch.zeros_like(force))
+
+    def robot_obstacle_force(self, st: SimState) -> Tensor:
+        """Force [B,P,2] of the robot, as an obstacle, on each pedestrian: the SFM obstacle repulsion from the
+        nearest point of the robot's circle plus an evasive part ``robot_evasion`` times as strong, turned
+        to the pedestrian's right of the robot (docs/planner.md, "Pedestrians and the robot")."""
+        b = st.pose.shape[0]
+        circle = torch.cat((st.pose[:, None, :2], torch.full((b, 1, 1), self.cfg.robot.radius, device=self.device)),
+                           -1)
+        f = obstacle_force(st.ped_pos, st.ped_radius + float(self.cfg.people.robot_clearance),
+                           _nearest_on_batched_circle(st.ped_pos, circle), None, self.sfm)
+        k = float(self.cfg.people.robot_evasion)
+        if k:
+            # f points from the robot to the person; the person's right, facing the robot, is f turned +90 deg
+            f = f + k * torch.stack((-f[..., 1], f[..., 0]), -1)
+        return f
 
     def step(self, cmd: Tensor) -> SimState:
         """Advance every row by ``dt`` under robot command ``cmd`` [B,2] (v, w); returns the state.
@@ -261,7 +281,7 @@ class Simulator:
         ped_vel = st.ped_vel + force * dt
         speed = torch.linalg.vector_norm(ped_vel, dim=-1, keepdim=True)
         ped_vel = ped_vel * (st.ped_speed.unsqueeze(-1) / speed.clamp(min=1e-9)).clamp(max=1.0)
-        frozen = st.ped_static | (st.t.unsqueeze(-1) < st.ped_delay) | ~st.ped_mask
+        frozen = self.standing(st) | ~st.ped_mask
         ped_vel = torch.where(frozen.unsqueeze(-1), torch.zeros_like(ped_vel), ped_vel)
         ped_pos = st.ped_pos + ped_vel * dt
         blocked = crosses_segments(st.ped_pos, ped_pos, self.wt.segments)  # never through a wall
@@ -287,9 +307,9 @@ class Simulator:
         _, st.path_progress = lookahead(st.pose[:, :2], st.path, st.path_len, st.path_progress, 2.0)
 
         clearance = obstacle_distance(st.pose[:, :2], self.wt.segments, self.wt.circles)
-        wall = (clearance - rc.radius < cfg.wall_margin) | ~self.wt.inside_bounds(st.pose[:, :2])
-        gap = self.person_gaps(st)
-        person = (gap < cfg.person_margin).any(-1)
+        wall = wall_contact(clearance, rc.radius, cfg.wall_margin) | ~self.wt.inside_bounds(st.pose[:, :2])
+        person = person_contact(st.pose[:, 0], st.pose[:, 1], st.ped_pos[..., 0], st.ped_pos[..., 1], rc.radius,
+                                st.ped_radius, cfg.person_margin, st.ped_mask).any(-1)
         reached = torch.linalg.vector_norm(st.goal - st.pose[:, :2], dim=-1) < cfg.goal_tolerance
         st.collided_wall |= active & wall
         st.collided_person |= active & person
@@ -329,6 +349,38 @@ class Simulator:
         wp, _ = lookahead(self.state.pose[:, :2], self.state.path, self.state.path_len,
                           self.state.path_progress, tolerance)
         return wp
+
+    def replan(self, rows: Tensor, points: Tensor, mask: Tensor) -> Tensor:
+        """Plan the global path again, from the current pose to the goal, for the rows of ``rows`` [B] bool,
+        with obstacle points [B,K,2] (valid where ``mask`` [B,K]; e.g. the current scan's hits) blocking
+        the grid besides the map (nav2's retry after a recovery re-runs its global planner). A row whose
+        new plan fails keeps its path. Returns [B] bool: the rows that got a new path. Runs on the host,
+        row by row like the plan at reset, and only for the rows asked for."""
+        st = self.state
+        idx = rows.nonzero().squeeze(-1).tolist()
+        done = torch.zeros_like(rows, dtype=torch.bool)
+        if not idx:
+            return done
+        pose = st.pose[:, :2].detach().cpu().double().numpy()
+        goal = st.goal.detach().cpu().double().numpy()
+        pts, m = points.detach().cpu().double().numpy(), mask.detach().cpu().numpy()
+        new, got = [], []
+        for i in idx:
+            try:
+                new.append(self.planner.plan_around(pose[i], goal[i], pts[i][m[i]], self.cfg.robot.radius))
+                got.append(i)
+            except PathError:
+                pass
+        if not got:
+            return done
+        paths, lengths = pad_paths(new, self.device)
+        st.path, paths = _pad_to_common(st.path, paths)
+        sel = torch.tensor(got, device=self.device)
+        st.path[sel] = paths
+        st.path_len[sel] = lengths
+        st.path_progress[sel] = 0
+        done[sel] = True
+        return done
 
     def global_paths(self) -> list[np.ndarray]:
         st = self.state

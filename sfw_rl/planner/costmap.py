@@ -1,0 +1,112 @@
+"""Laser-marked local costmap, batched: nav2's obstacle layer + inflation layer in a rolling window.
+
+Every row gets its own window of ``costmap_size`` x ``costmap_size`` metres (0.05 m cells) centred on its
+robot, the window's origin snapped to the cell grid as nav2's rolling window is. The obstacle layer marks
+the cells of the scan's hits within ``obstacle_max_range`` (the same scan the agent sees, every beam); the
+inflation layer gives every cell nav2's cost of its distance to the nearest marked cell: lethal within the
+inscribed radius, ``252 exp(-cost_scaling (d - inscribed))`` out to the inflation radius, 0 beyond
+(:func:`sfw_rl.planner.sfw.costmap_from_distance`). The window is rebuilt from each scan, so clearing is
+implicit (docs/planner.md, "Local costmap", says where this departs from nav2).
+
+Only the part of the window a rollout can reach (``reach`` metres around the robot) gets inflated costs:
+rollouts never leave it, and the distance transform is the costly part. The transform is a truncated
+separable squared-distance transform over ``ceil(inflation / resolution)`` cell offsets in uint8 (squared
+cell distances up to 121 fit), a loop over kernel offsets only, never over rows, beams or cells.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import Tensor
+
+_NONE = 130  # uint8 "free cell": above every squared offset that counts (k^2 = 121), _NONE + k^2 < 256
+
+
+class LocalCostmap:
+    """Builds the batched laser costmap of a planning cycle and looks costs up in it."""
+
+    def __init__(self, size: float, resolution: float, inflation: float, inscribed: float, scaling: float,
+                 obstacle_max_range: float, reach: float, device: torch.device, dtype: torch.dtype,
+                 compile: bool = False):
+        self.res = float(resolution)
+        self.half_cells = int(round(size / (2 * resolution)))  # the nav2 window: 2 * half_cells cells a side
+        self.k = int(math.ceil(inflation / resolution - 1e-9))  # kernel radius in cells
+        # query region (cells around the robot's cell) that rollouts can reach, inside the window
+        self.q = min(self.half_cells, int(math.ceil(reach / resolution)) + 2)
+        self.obstacle_max_range = float(obstacle_max_range)
+        self.device, self.dtype = device, dtype
+        # cost/255 of each squared cell distance 0 .. k^2 (inf where lethal), 0 beyond: one gather per cell
+        d = torch.sqrt(torch.arange(self.k * self.k + 1, dtype=torch.float64)) * resolution
+        cost = 252.0 * torch.exp(-scaling * (d - inscribed)) / 255.0
+        cost = torch.where(d <= inflation + 1e-9, cost, torch.zeros_like(cost))
+        cost = torch.where(d <= inscribed + 1e-9, torch.full_like(cost, math.inf), cost)
+        self.table = torch.cat((cost, torch.zeros(256 - cost.numel(), dtype=torch.float64))).to(device, dtype)
+
+        self._transform = torch.compile(self._transform_impl, dynamic=True) if compile else self._transform_impl
+
+    def _transform_impl(self, occ: Tensor) -> Tensor:
+        """Squared cell distance [B, side, side] (uint8) of each query cell to the nearest mark of ``occ``
+        [B, n, n] (uint8 0/1), truncated: values above k^2 mean none within the kernel."""
+        q, k = self.q, self.k
+        base = (1 - occ) * _NONE  # 0 marked, _NONE free
+        # pass 1, along x, for the query columns (only adds and minimums)
+        g = base[:, :, k:k + 2 * q + 1]
+        for dx in range(1, k + 1):
+            d2 = dx * dx
+            g = torch.minimum(g, base[:, :, k + dx:k + dx + 2 * q + 1] + d2)
+            g = torch.minimum(g, base[:, :, k - dx:k - dx + 2 * q + 1] + d2)
+        g = g.clamp(max=k * k + 1)  # > k^2: no mark within the kernel in this row
+        # pass 2, along y, for the query rows
+        dist2 = g[:, k:k + 2 * q + 1]
+        for dy in range(1, k + 1):
+            d2 = dy * dy
+            dist2 = torch.minimum(dist2, g[:, k + dy:k + dy + 2 * q + 1] + d2)
+            dist2 = torch.minimum(dist2, g[:, k - dy:k - dy + 2 * q + 1] + d2)
+        return dist2
+
+    @property
+    def side(self) -> int:
+        """Cells per side of the region that carries costs."""
+        return 2 * self.q + 1
+
+    def build(self, pose: Tensor, points: Tensor, mask: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        """Squared cell distances to the nearest mark (uint8, > k^2: none within the inflation radius) of
+        every row's reachable region [B, side*side] (flat, row-major), and the world x, y [B,1] of its cell
+        (0, 0)'s lower-left corner, from the scan's end points [B,S,2] and hit mask [B,S]. :meth:`lookup`
+        turns them into costs."""
+        b = pose.shape[0]
+        res, q, k = self.res, self.q, self.k
+        m = q + k  # marks are needed k cells beyond the query region
+        n = 2 * m + 1
+        # the robot's cell; the region is that cell +- q (+- m for marks)
+        cx = torch.floor(pose[:, 0] / res)
+        cy = torch.floor(pose[:, 1] / res)
+        col = torch.floor(points[..., 0] / res) - cx.unsqueeze(-1) + m
+        row = torch.floor(points[..., 1] / res) - cy.unsqueeze(-1) + m
+        near = torch.linalg.vector_norm(points - pose[:, None, :2], dim=-1) <= self.obstacle_max_range
+        # marks outside the nav2 window are not in the costmap
+        in_window = ((col - m).abs() <= self.half_cells) & ((row - m).abs() <= self.half_cells)
+        ok = mask & near & in_window & (col >= 0) & (col < n) & (row >= 0) & (row < n)
+        flat = (row * n + col).long().clamp(0, n * n - 1) + torch.arange(b, device=pose.device).unsqueeze(-1) * (n * n)
+        dump = b * n * n  # invalid hits land in one extra slot
+        flat = torch.where(ok, flat, torch.full_like(flat, dump))
+        occ = torch.zeros(b * n * n + 1, dtype=torch.uint8, device=pose.device)
+        occ.index_fill_(0, flat.reshape(-1), 1)
+        occ = occ[:-1].view(b, n, n)
+        cost = self._transform(occ).reshape(b, -1)  # uint8 squared distances; costs come at lookup
+        ox = ((cx - q) * res).unsqueeze(-1).to(self.dtype)
+        oy = ((cy - q) * res).unsqueeze(-1).to(self.dtype)
+        return cost, ox, oy
+
+    def lookup(self, cost: Tensor, ox: Tensor, oy: Tensor, x: Tensor, y: Tensor) -> Tensor:
+        """Normalised costs [B,K] (inf where lethal) at points (x, y) [B,K] of a region from :meth:`build`;
+        0 outside it."""
+        side = self.side
+        col = torch.floor((x - ox) / self.res)
+        row = torch.floor((y - oy) / self.res)
+        inside = (col >= 0) & (col < side) & (row >= 0) & (row < side)
+        idx = (row.clamp(0, side - 1) * side + col.clamp(0, side - 1)).long()
+        c = self.table[cost.gather(1, idx).long()]
+        return torch.where(inside, c, torch.zeros_like(c))
