@@ -196,10 +196,19 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
                 for _ in range(3):  # warm-up (and, compiled, the compilation)
                     update()
                 warm = time.perf_counter() - start
-                rate = max(timed(update, min_time / 2, sync) for _ in range(2))
+                rate, cpu_rate = 0.0, 0.0
+                for _ in range(3):  # best of 3; CPU-time rate too, which other work on the cores moves less
+                    c0, t0, k = time.process_time(), time.perf_counter(), 0
+                    while time.perf_counter() - t0 < min_time / 3:
+                        update()
+                        k += 1
+                    sync()
+                    rate = max(rate, k / (time.perf_counter() - t0))
+                    cpu_rate = max(cpu_rate, k / max(time.process_time() - c0, 1e-9))
                 rows.append({"bench": "sac", "device": device, "impl": impl, "batch": bs, "updates_per_s": rate,
-                             "warmup_s": warm, "threads": torch.get_num_threads()})
-                print(f"sac {impl:8s} B={bs:4d}: {rate:7.1f} updates/s (warm-up {warm:.1f} s)", flush=True)
+                             "updates_per_cpu_s": cpu_rate, "warmup_s": warm, "threads": torch.get_num_threads()})
+                print(f"sac {impl:8s} B={bs:4d}: {rate:7.1f} updates/s, {cpu_rate:7.1f} per CPU-second "
+                      f"(warm-up {warm:.1f} s)", flush=True)
     return rows
 
 

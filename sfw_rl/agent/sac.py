@@ -80,12 +80,11 @@ class EnsembleCritic(nn.Module):
         if params is None:
             params = [p for wb in zip(self.weights, self.biases, strict=True) for p in wb]
         h = torch.cat([obs, action], -1)
-        w, b = params[0], params[1]
-        h = torch.relu(torch.matmul(h, w) + b)  # [B, in] @ [n, in, out] -> [n, B, out]
-        for i in range(2, len(params), 2):
+        h = h.expand(params[0].shape[0], *h.shape)  # every member sees the same batch: [n, B, in]
+        for i in range(0, len(params), 2):
             h = torch.baddbmm(params[i + 1], h, params[i])
             if i + 2 < len(params):
-                h = torch.relu(h)
+                h = h.relu_()  # in place: baddbmm's backward does not need its output (~10% of the update)
         return h.squeeze(-1)
 
 
