@@ -8,6 +8,7 @@ simulator's margins, so a rollout it accepts is never one the simulator would sc
 
 from __future__ import annotations
 
+import torch
 from torch import Tensor
 
 
@@ -16,8 +17,8 @@ def person_contact(x: Tensor, y: Tensor, px: Tensor, py: Tensor, robot_radius: f
     """Robot at (x, y) [...] against people (px, py) [...,P]: True [...,P] where the gap (centre distance
     minus both radii) is below ``margin`` and the person is valid (``mask``)."""
     dx, dy = x.unsqueeze(-1) - px, y.unsqueeze(-1) - py
-    reach = robot_radius + person_radius + margin
-    return (dx * dx + dy * dy < reach * reach) & mask
+    gap = torch.sqrt(dx * dx + dy * dy) - (robot_radius + person_radius)
+    return (gap < margin) & mask
 
 
 def wall_contact(clearance: Tensor, robot_radius: float, margin: float) -> Tensor:

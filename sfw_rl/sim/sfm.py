@@ -3,7 +3,7 @@
 One module for both users: the simulator moves pedestrians with these forces, and the SFW planner
 predicts pedestrians and scores candidate trajectories with the same functions, so the two can never
 drift apart. All functions take tensors with arbitrary leading batch dims ``[...]`` and never loop in
-Python. Formulas: ``shared/reference/sfw-reference.md`` section 1.
+Python. Formulas: lightsfm's conventions (docs/planner.md).
 """
 
 from __future__ import annotations
