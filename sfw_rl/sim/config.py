@@ -68,6 +68,9 @@ class SimConfig:
             raise ValueError(
                 f"sim.lidar.sectors: {self.lidar.sectors} must divide sim.lidar.beams={self.lidar.beams}"
             )
+        if not self.people.robot_clearance >= 0 or not abs(self.people.robot_evasion) < float("inf"):
+            raise ValueError("sim.people: robot_clearance must be >= 0 and robot_evasion finite, got "
+                             f"{self.people.robot_clearance!r}, {self.people.robot_evasion!r}")
         for name in ("radius", "v_max", "w_max", "acc_v", "acc_w"):
             if getattr(self.robot, name) <= 0:
                 raise ValueError(f"sim.robot.{name}: must be > 0, got {getattr(self.robot, name)}")
