@@ -18,7 +18,7 @@ from sfw_rl.sim.maps import build_world_tensors
 from sfw_rl.sim.path import GridPlanner
 from sfw_rl.sim.simulator import Simulator
 from sfw_rl.sim.world import load_world, parse_world
-from sfw_rl.worlds import validate_scenario
+from sfw_rl.worlds import GeneratorConfig, ScenarioGenerator, validate_scenario
 from sfw_rl.worlds.__main__ import main
 from sfw_rl.worlds.mapio import FREE, OCCUPIED, UNKNOWN, _flood, export_map, import_map, rasterise, read_map
 
@@ -249,6 +249,14 @@ def test_office_scenarios_are_valid_and_walkable():
     assert not crossed.any() and not st.done.any()
     walking = st.ped_mask & ~st.ped_static
     assert (moved[walking] > 3.0).all(), moved
+
+
+def test_the_generator_draws_training_scenarios_on_an_imported_map():
+    world = load_world("office")
+    generated = ScenarioGenerator(world, GeneratorConfig(holdout=[])).sample(6, seed=0)
+    planner = GridPlanner(build_world_tensors(world), 0.4)
+    assert all(validate_scenario(world, sc, planner) == [] for sc in generated)
+    assert sum(len(sc.pedestrians) for sc in generated) > 0
 
 
 # ------------------------------------------------------------------------------ a world given by path
