@@ -65,6 +65,9 @@ class TrainConfig(TaskConfig):
     # torch intra-op threads of this process: the env's tensors are small, so extra threads cost more in
     # synchronisation than they give (and stall badly when the cores are shared); 0 = torch's default
     threads: int = 1
+    # torch threads of the training process itself (learner, evaluation) when not ``threads``; 0 = ``threads``.
+    # Collector workers keep ``threads``
+    learner_threads: int = 0
     checkpoint_every_frames: int = 20_000
     resume: str | None = None  # a previous run folder to continue from
     # checkpoints/best.pt keeps the actor of the best in-training evaluation by this metric (a key the

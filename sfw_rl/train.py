@@ -153,8 +153,8 @@ class Trainer:
     def __init__(self, cfg: TrainConfig, run_dir: Path):
         self.cfg = cfg
         self.run_dir = run_dir
-        if cfg.threads > 0:
-            torch.set_num_threads(cfg.threads)
+        if (cfg.learner_threads or cfg.threads) > 0:
+            torch.set_num_threads(cfg.learner_threads or cfg.threads)
         torch.manual_seed(cfg.seed)
         self.parts = train_parts(cfg)
         probe: EnvBase = make_env(self.parts, cfg.device)

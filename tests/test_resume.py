@@ -168,8 +168,9 @@ def test_sigkill_then_restore_equals_the_checkpoint(tmp_path):
 
 
 def test_restore_refuses_a_different_buffer_capacity(tmp_path):
-    cfg = config("collector.total_frames=64", "checkpoint_every_frames=32", "evaluation.every_frames=1000")
-    Trainer(cfg, tmp_path / "a").run()
+    trainer = Trainer(config(), tmp_path / "a")
+    trainer.buffer.extend({"observation": torch.zeros(8, trainer.obs_size), "reward": torch.ones(8)})
+    trainer.save()
     other = Trainer(config("agent.buffer_size=1000"), tmp_path / "b")
     with pytest.raises(CheckpointError, match="capacity"):
         other.restore(tmp_path / "a")

@@ -1,0 +1,10 @@
+# @package _global_
+# sac_default at full strength: update-to-data ratio 1 (one SAC update per collected frame, as the paper's
+# code trains) over 300k frames. The learner is the bottleneck at ratio 1, so it gets a core of its own:
+# one async collector worker with all 32 rows on the other (bench train: README "Benchmarks").
+defaults:
+  - sac_default
+name: sac_ratio1
+agent:
+  updates_per_batch: 256  # = collector.frames_per_batch: ratio 1
+collector: {kind: multi_async, workers: 1, frames_per_batch: 256, total_frames: 300000}
