@@ -71,3 +71,56 @@ def test_masked_pairs_and_points_contribute_nothing():
                                          torch.zeros(1, 2, dtype=torch.bool), P)
     assert rs.abs().max() == 0 and ro.abs().max() == 0 and fr.abs().max() == 0
     assert abs(work.item()) < 1e-6
+
+
+def test_goal_force_by_hand_outside_and_inside_the_goal_radius():
+    from sfw_rl.sim.sfm import goal_force
+
+    pos = torch.tensor([[1.0, 2.0], [4.0, 5.9]], dtype=torch.float64)
+    vel = torch.tensor([[0.3, -0.1], [-0.6, 0.2]], dtype=torch.float64)
+    goal = torch.tensor([[4.0, 6.0], [4.0, 6.0]], dtype=torch.float64)
+    f = goal_force(pos, vel, goal, torch.tensor([0.6, 0.6], dtype=torch.float64), P)
+    # outside: w_g / tau * (v0 (g - p) / |g - p| - v) = 4 * (0.6 * (3, 4) / 5 - (0.3, -0.1)) = (0.24, 2.32)
+    # inside the 0.3 m goal radius (0.1 m away): only damping, -v / tau = (1.2, -0.4)
+    assert f.shape == (2, 2)
+    assert close(f, [0.24, 2.32, 1.2, -0.4], 1e-9)
+
+
+def test_social_force_pairs_shape_and_every_pair_translated():
+    # agents [N=2] and sources [M=3] in a frame shifted by (5, -3): each pair gives the reference forces
+    shift = torch.tensor([5.0, -3.0], dtype=torch.float64)
+    pos = torch.stack([PED[0], PED[0] + torch.tensor([0.0, 10.0], dtype=torch.float64)]) + shift
+    vel = torch.cat([PED_V, PED_V])
+    src = torch.stack([ROBOT[0], ROBOT[0] + torch.tensor([30.0, 0.0], dtype=torch.float64),
+                       ROBOT[0] + torch.tensor([0.0, 10.0], dtype=torch.float64)]) + shift
+    src_v = torch.cat([ROBOT_V, ROBOT_V, ROBOT_V])
+    f = social_force_pairs(pos, vel, src, src_v, P, epsilon=0.0)
+    assert f.shape == (2, 3, 2)
+    assert close(f[0, 0], [0.37966, 0.46238]) and close(f[1, 2], [0.37966, 0.46238])
+    assert f[0, 1].norm() < 1e-6 and f[1, 1].norm() < 1e-6  # 28 m away: nothing
+    assert 0 < f[0, 2].norm() < f[0, 0].norm()  # farther source (10 m across): weaker, but not the same pair
+
+
+def test_robot_interaction_terms_in_a_shifted_frame():
+    # the reference step moved to robot (1, -2): robot social force (side preference 0.005), force on the person
+    # (work epsilon 0), obstacle force (summed), and their social work 1.60877
+    shift = torch.tensor([1.0, -2.0], dtype=torch.float64)
+    rs, ro, fr, work = robot_interaction(ROBOT + shift, ROBOT_V, 0.35, (PED + shift).unsqueeze(0), PED_V.unsqueeze(0),
+                                         torch.ones(1, 1, dtype=torch.bool), (POINTS + shift).unsqueeze(0), None, P)
+    assert close(rs, [-0.36882, -0.45638])
+    assert close(fr, [0.37966, 0.46238])
+    assert close(ro, [-0.03456, -0.42230])
+    assert abs(work.item() - 1.60877) < 1e-4
+
+
+def test_social_work_sums_norms_and_honours_the_mask():
+    from sfw_rl.sim.sfm import social_work
+
+    f64 = {"dtype": torch.float64}
+    people = torch.tensor([[1.0, 0.0], [0.0, 2.0], [0.6, 0.8]], **f64)
+    w = social_work(torch.tensor([3.0, 4.0], **f64), torch.tensor([0.0, -0.5], **f64), people,
+                    torch.tensor([True, False, True]))
+    assert abs(w.item() - (5.0 + 0.5 + 1.0 + 1.0)) < 1e-8  # the masked person's 2.0 is left out
+    assert abs(social_work(torch.tensor([3.0, 4.0], **f64), torch.zeros(2, **f64), people).item() - 9.0) < 1e-8
+    zero = social_work(torch.zeros(2, **f64), torch.zeros(2, **f64), torch.zeros(2, 2, **f64))
+    assert abs(zero.item()) < 1e-15  # no force: exactly no work (the norm's epsilon is taken back out)
