@@ -46,7 +46,7 @@ class EvaluateConfig(TaskConfig):
     methods: list[str] = field(default_factory=lambda: ["planner"])
     checkpoint: str | None = None  # a training run folder or checkpoint file, for sfw_sac
     runs: int = 1
-    static_best: list[float] = field(default_factory=lambda: [1.0, 0.6, 0.8, 2.0, 1.0])  # see conf/evaluate.yaml
+    static_best: list[float] = field(default_factory=lambda: [1.5, 0.3, 1.0, 1.0, 1.0])  # see conf/evaluate.yaml
     n_boot: int = 1000
     plots: bool = True
     suite_name: str = "custom"  # set by the suite group (e.g. suite=paper)
