@@ -514,3 +514,14 @@ def test_long_episodes_with_scattered_padding_keep_the_step_order() -> None:
     kept = [xi for xi, k in zip(x, keep.tolist(), strict=True) if k]
     m = one(traj)
     assert m["path_length"] == pytest.approx(kept[-1] - kept[0], abs=1e-9)
+
+
+def test_recoveries_count_recorded_steps_only() -> None:
+    # recovery started at steps 1, 3 and 4; step 4 is padding: 2 recoveries. Without the record: 0.
+    traj = make_traj([[0, 0]] * 5, dtype=torch.float64)
+    flags = torch.tensor([[False, True, False, True, True]])
+    traj = dataclasses.replace(stack([traj, traj]), recovery=torch.cat([flags, torch.zeros_like(flags)]),
+                               valid=torch.tensor([[True, True, True, True, False], [True] * 5]))
+    m = compute_metrics(traj)
+    assert m["recoveries"].tolist() == [2.0, 0.0] and m["recoveries"].dtype == torch.float64
+    assert one(make_traj([[0, 0]] * 3))["recoveries"] == 0.0
