@@ -124,3 +124,38 @@ def test_social_work_sums_norms_and_honours_the_mask():
     assert abs(social_work(torch.tensor([3.0, 4.0], **f64), torch.zeros(2, **f64), people).item() - 9.0) < 1e-8
     zero = social_work(torch.zeros(2, **f64), torch.zeros(2, **f64), torch.zeros(2, 2, **f64))
     assert abs(zero.item()) < 1e-15  # no force: exactly no work (the norm's epsilon is taken back out)
+
+
+def test_mutual_social_force_sums_the_reference_pair_both_ways():
+    from sfw_rl.sim.sfm import mutual_social_force, upper_pairs
+
+    # people 0 and 1 are the reference pair (side preference 0.005 on both: equal and opposite forces),
+    # person 2 is 40 m away (no force), person 3 stands on top of person 0 but is masked out
+    px = torch.tensor([[0.0, 2.0, 40.0, 0.1]], dtype=torch.float64)
+    py = torch.tensor([[0.0, 0.3, 0.0, 0.0]], dtype=torch.float64)
+    vx = torch.tensor([[0.5, -1.0, 0.0, 0.0]], dtype=torch.float64)
+    vy = torch.zeros(1, 4, dtype=torch.float64)
+    mask = torch.tensor([[True, True, True, False]])
+    for pairs in (None, upper_pairs(4)):
+        fx, fy = mutual_social_force(px, py, vx, vy, mask, P, pairs)
+        assert fx.shape == fy.shape == (1, 4)
+        assert close(torch.stack((fx[0, :2], fy[0, :2]), -1), [-0.36882, -0.45638, 0.36882, 0.45638])
+        assert abs(fx[0, 2].item()) < 1e-9 and abs(fy[0, 2].item()) < 1e-9
+        assert fx[0, 3].item() == 0.0 and fy[0, 3].item() == 0.0
+
+
+def test_obstacle_modes_with_masked_points():
+    pts = torch.tensor([[0.0, 0.5], [1.0, 1.0], [0.0, 1.0]], dtype=torch.float64)  # the first is masked out
+    mask = torch.tensor([False, True, True])
+    one_point = obstacle_force(ROBOT[0], 0.35, pts[2:], None, P)
+    second = obstacle_force(ROBOT[0], 0.35, pts[1:2], None, P)
+    near = obstacle_force(ROBOT[0], 0.35, pts, mask, P, mode="nearest")  # (0, 1) is the nearest unmasked point
+    assert close(near, one_point.tolist(), 1e-12)
+    mean = obstacle_force(ROBOT[0], 0.35, pts, mask, P, mode="mean")
+    assert close(mean, ((one_point + second) / 2).tolist(), 1e-12)
+    only = obstacle_force(ROBOT[0], 0.35, pts, torch.tensor([False, False, True]), P, mode="mean")
+    assert close(only, one_point.tolist(), 1e-12)  # the mean of one point is that point's force
+    total = obstacle_force(ROBOT[0], 0.35, pts, mask, P)
+    assert close(total, [-0.03456, -0.42230])  # summed: the reference's two points, the masked one left out
+    radius = torch.tensor([0.35], dtype=torch.float64)  # per-agent radius as a tensor
+    assert close(obstacle_force(ROBOT, radius, pts.unsqueeze(0), mask.unsqueeze(0), P), [-0.03456, -0.42230])
