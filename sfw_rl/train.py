@@ -188,6 +188,7 @@ class Trainer:
         out = self.learner.step(self.buffer.sample(self.cfg.agent.batch_size, self.cfg.device))
         self.updates += 1
         return out
+
     def _held_out(self, policy, prefix: str) -> dict[str, float]:
         """Success, collision rate and return of ``policy`` on every held-out episode x run; with
         ``record.mcap`` / ``record.rrd`` the episodes are also written under ``recordings/``."""
