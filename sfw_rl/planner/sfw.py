@@ -436,8 +436,10 @@ class SFWPlanner:
         check_weights(weights, inp.batch_size)
         if self.cfg.compile and inp.batch_size == 1:
             # a compiled step specialises on size-1 dims: plan the row twice rather than compile again
-            two = PlannerInput(**{f.name: getattr(inp, f.name).expand(2, *getattr(inp, f.name).shape[1:])
-                                  for f in fields(PlannerInput)})
+            def twice(t: Tensor | None) -> Tensor | None:
+                return None if t is None else t.expand(2, *t.shape[1:])
+
+            two = PlannerInput(**{f.name: twice(getattr(inp, f.name)) for f in fields(PlannerInput)})
             out = self._decide(two, weights.expand(2, 5), trajectories)
             return PlannerOutput(**{f.name: None if getattr(out, f.name) is None else getattr(out, f.name)[:1]
                                     for f in fields(PlannerOutput)})
