@@ -1,5 +1,7 @@
 """SFM forces and social work against the reference test vectors (sfw-reference section 1)."""
 
+import math
+
 import torch
 
 from sfw_rl.sim.sfm import SFMParams, obstacle_force, robot_interaction, social_force_pairs
@@ -159,3 +161,40 @@ def test_obstacle_modes_with_masked_points():
     assert close(total, [-0.03456, -0.42230])  # summed: the reference's two points, the masked one left out
     radius = torch.tensor([0.35], dtype=torch.float64)  # per-agent radius as a tensor
     assert close(obstacle_force(ROBOT, radius, pts.unsqueeze(0), mask.unsqueeze(0), P), [-0.03456, -0.42230])
+
+
+def test_mutual_social_force_turned_and_shifted_and_with_two_people():
+    from sfw_rl.sim.sfm import mutual_social_force
+
+    # the reference pair turned by +90 degrees and moved to (1, 2): A (1, 2) walking +y at 0.5, B 2 m further
+    # along +y and 0.3 m to -x walking -y; the forces turn with the frame: (0.45638, -0.36882) on A
+    px = torch.tensor([[1.0, 0.7]], dtype=torch.float64)
+    py = torch.tensor([[2.0, 4.0]], dtype=torch.float64)
+    vx = torch.zeros(1, 2, dtype=torch.float64)
+    vy = torch.tensor([[0.5, -1.0]], dtype=torch.float64)
+    fx, fy = mutual_social_force(px, py, vx, vy, torch.ones(1, 2, dtype=torch.bool), P)
+    assert close(torch.stack((fx[0], fy[0]), -1), [0.45638, -0.36882, -0.45638, 0.36882])
+
+
+def test_obstacle_force_per_agent_radii_and_nearest_per_agent():
+    # two agents [1, 2] with their own radii and their own three points each; "nearest" picks per agent
+    pos = torch.tensor([[[0.0, 0.0], [10.0, 0.0]]], dtype=torch.float64)
+    radius = torch.tensor([[0.35, 0.2]], dtype=torch.float64)
+    pts = torch.tensor([[[[0.0, 1.0], [1.0, 1.0], [5.0, 5.0]], [[10.0, 2.0], [10.5, 0.0], [13.0, 0.0]]]],
+                       dtype=torch.float64)
+    total = obstacle_force(pos, radius, pts, None, P)
+    assert total.shape == (1, 2, 2)
+    assert close(total[0, 0], [-0.03456, -0.42230], 1e-4)  # the reference (the far point adds ~1e-13)
+    near = obstacle_force(pos, radius, pts, None, P, mode="nearest")
+    # agent 1: nearest point (10.5, 0) at 0.5 m: 10 exp(-(0.5 - 0.2) / 0.2) along -x
+    assert close(near[0, 1], [-10.0 * math.exp(-1.5), 0.0], 1e-9)
+    assert close(near[0, 0], obstacle_force(pos[0, 0], 0.35, pts[0, 0, :1], None, P).tolist(), 1e-12)
+
+
+def test_sfm_params_refuse_bad_values_naming_them():
+    import pytest
+
+    with pytest.raises(ValueError, match=r"sfm.relaxation_time: must be > 0, got 0.0"):
+        SFMParams(relaxation_time=0.0)
+    with pytest.raises(ValueError, match=r"sfm.obstacle_mode: expected one of .*got 'closest'"):
+        SFMParams(obstacle_mode="closest")
