@@ -54,7 +54,7 @@ def test_sigkill_after_second_checkpoint_then_resume(tmp_path):
     r = subprocess.run([sys.executable, "-m", "sfw_rl.train", "+experiment=smoke", f"collector.total_frames={total}",
                         "checkpoint_every_frames=32", f"resume={run}", f"hydra.run.dir={run}",
                         "evaluation.baseline=false"], cwd=tmp_path, env=ENV, capture_output=True, text=True,
-                       timeout=300)
+                       timeout=600)  # the resumed run evaluates and checkpoints: minutes when the cores are shared
     assert r.returncode == 0, r.stderr[-3000:]
     assert f"resumed from {run / 'checkpoints' / 'latest.pt'}: {frames} frames, {buffered} transitions" in r.stdout
     final = load_checkpoint(run / "checkpoints")
