@@ -129,9 +129,6 @@ def test_collector_resets_only_the_rows_whose_episode_ended():
     assert {"next", "info", "r_d"} <= keys
 
 
-@pytest.mark.xfail(strict=True, reason="production bug: SFWEnv._step puts a view of the simulator clock "
-                   "(st.t.unsqueeze(-1)) in info/episode_time; the collector's auto-reset then zeroes it in place, "
-                   "so an ending step reports episode_time 0. Fix: st.t.clone().unsqueeze(-1) in sfw_env.py")
 def test_collector_keeps_the_episode_time_of_the_ending_step():
     t_next = _two_timeouts_batch()["next", "info", "episode_time"].squeeze(-1)
     assert t_next[0].tolist() == pytest.approx([0.5, 1.0] * 4, abs=1e-5)

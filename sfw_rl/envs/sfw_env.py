@@ -191,7 +191,7 @@ class SFWEnv(EnvBase):
         info["success"] = (st.reached & ~st.collided).float().unsqueeze(-1)
         info["collision"] = st.collided.float().unsqueeze(-1)
         info["timeout"] = st.timed_out.float().unsqueeze(-1)
-        info["episode_time"] = st.t.unsqueeze(-1)
+        info["episode_time"] = st.t.clone().unsqueeze(-1)  # a copy: resets zero the clock in place
         terminated = (st.collided | st.reached).unsqueeze(-1)
         truncated = (st.timed_out & ~st.collided & ~st.reached).unsqueeze(-1)
         return TensorDict(
