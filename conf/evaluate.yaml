@@ -20,9 +20,6 @@ methods: [planner]
 checkpoint: null
 runs: 1
 plots: true
-# best fixed weights [d, h, v, o, s] of a planner.weights sweep on the training world's hand-made scenarios
-# (scenario=train_named, 2 runs; README "Results" has the command); never tuned on the test episodes
-static_best: [1.5, 0.3, 1.0, 1.0, 1.0]
 planner:
   device: ${device}
 

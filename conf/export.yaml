@@ -10,7 +10,7 @@ format: onnx
 out_dir: null      # default: the run folder below
 opset: 17
 check: 1000        # random raw observations to compare the exported file with the torch actor on
-static_best: [1.0, 0.6, 0.8, 2.0, 1.0]   # as conf/evaluate.yaml: written to nav2/static_best.yaml
+# static_best (written to nav2/static_best.yaml) defaults to sfw_rl.constants.STATIC_BEST_WEIGHTS
 
 hydra:
   run:

@@ -24,6 +24,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from sfw_rl.checkpoint import CheckpointError
 from sfw_rl.config import TaskConfig
+from sfw_rl.constants import STATIC_BEST_WEIGHTS
 from sfw_rl.envs.config import WeightsConfig
 from sfw_rl.envs.rollout import EpisodeBatch, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
@@ -46,7 +47,7 @@ class EvaluateConfig(TaskConfig):
     methods: list[str] = field(default_factory=lambda: ["planner"])
     checkpoint: str | None = None  # a training run folder or checkpoint file, for sfw_sac
     runs: int = 1
-    static_best: list[float] = field(default_factory=lambda: [1.5, 0.3, 1.0, 1.0, 1.0])  # see conf/evaluate.yaml
+    static_best: list[float] = field(default_factory=lambda: list(STATIC_BEST_WEIGHTS))  # sfw_rl/constants.py
     n_boot: int = 1000
     plots: bool = True
     suite_name: str = "custom"  # set by the suite group (e.g. suite=paper)

@@ -18,6 +18,7 @@ from torchrl.data import Bounded
 from sfw_rl.agent.config import SACConfig
 from sfw_rl.agent.sac import make_actor
 from sfw_rl.checkpoint import save_checkpoint
+from sfw_rl.constants import STATIC_BEST_WEIGHTS
 from sfw_rl.envs.config import WeightsConfig
 from sfw_rl.export import ExportError, WeightPolicy
 from sfw_rl.export.exporter import ExportConfig, ObservationSpec, export, random_observations, torch_weights
@@ -74,10 +75,13 @@ def test_sidecar_layout_and_nav2_fragments(run, tmp_path):
     assert meta["agent_rate_hz"] == 2.0 and meta["input"]["shape"] == [-1, 59]
     policy = WeightPolicy(tmp_path)
     assert list(policy.params([1, 2, 3, 4, 5])) == [w["param"] for w in meta["weights"]]
-    for name, social in (("sfw", 2.0), ("dwa", 0.0), ("static_best", 1.0)):
+    expected = {"sfw": [1.0, 0.6, 0.8, 2.0, 2.0], "dwa": [1.0, 0.6, 0.8, 2.0, 0.0],
+                "static_best": list(STATIC_BEST_WEIGHTS)}
+    keys = ["distance_weight", "angle_weight", "vel_weight", "costmap_weight", "social_weight"]
+    for name, weights in expected.items():
         params = yaml.safe_load((tmp_path / "nav2" / f"{name}.yaml").read_text())
         follow = params["controller_server"]["ros__parameters"]["FollowPath"]
-        assert follow["social_weight"] == social and follow["distance_weight"] == 1.0
+        assert [follow[k] for k in keys] == weights, name
         assert follow["plugin"] == "social_force_window_planner::SFWPlannerNode"
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-WEIGHT_NAMES = ("distance", "heading", "velocity", "costmap", "social")  # action order w_d, w_h, w_v, w_o, w_s
+from sfw_rl.constants import SFW_WEIGHTS, WEIGHT_NAMES  # action order w_d, w_h, w_v, w_o, w_s
 
 
 @dataclass
@@ -14,7 +14,7 @@ class WeightsConfig:
 
     low: list[float] = field(default_factory=lambda: [0.1, 0.1, 0.1, 0.5, 0.5])
     high: list[float] = field(default_factory=lambda: [1.5, 1.0, 1.0, 3.0, 3.0])
-    initial: list[float] = field(default_factory=lambda: [1.0, 0.6, 0.8, 2.0, 2.0])  # the SFW weights
+    initial: list[float] = field(default_factory=lambda: list(SFW_WEIGHTS))
 
     def validate(self) -> None:
         for name in ("low", "high", "initial"):

@@ -22,6 +22,7 @@ import yaml
 from torch import Tensor, nn
 
 from sfw_rl.checkpoint import CheckpointError, load_checkpoint
+from sfw_rl.constants import DWA_WEIGHTS, SFW_WEIGHTS, STATIC_BEST_WEIGHTS
 from sfw_rl.envs.config import WEIGHT_NAMES, EnvConfig, WeightsConfig
 from sfw_rl.envs.observation import normalise
 from sfw_rl.planner.config import PlannerConfig
@@ -45,7 +46,7 @@ class ExportConfig:
     out_dir: str | None = None  # default: the Hydra run folder
     opset: int = 17  # ONNX opset
     check: int = 1000  # random raw observations the export is checked on against the torch actor
-    static_best: list[float] = field(default_factory=lambda: [1.0, 0.6, 0.8, 2.0, 1.0])  # conf/evaluate.yaml
+    static_best: list[float] = field(default_factory=lambda: list(STATIC_BEST_WEIGHTS))  # sfw_rl/constants.py
 
     def validate(self) -> None:
         if not self.checkpoint:
@@ -209,8 +210,7 @@ def nav2_params(weights: list[float], comment: str) -> str:
 
 
 def static_baselines(cfg: ExportConfig) -> dict[str, list[float]]:
-    sfw = list(WeightsConfig().initial)
-    return {"sfw": sfw, "dwa": sfw[:4] + [0.0], "static_best": list(cfg.static_best)}
+    return {"sfw": list(SFW_WEIGHTS), "dwa": list(DWA_WEIGHTS), "static_best": list(cfg.static_best)}
 
 
 def export(cfg: ExportConfig, out_dir: Path) -> dict:

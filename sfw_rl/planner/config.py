@@ -10,13 +10,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, is_dataclass, replace
 
+from sfw_rl.constants import SFW_WEIGHTS, WEIGHT_NAMES
+
 PREDICTIONS = ("exact", "cheap")
 COSTMAPS = ("laser", "static", "both")
 OBSTACLE_MODES = ("sum", "mean", "nearest")
 DTYPES = ("float32", "float64")
 # Project-wide order of the five cost weights (and of the agent's action).
-WEIGHT_NAMES = ("distance", "heading", "velocity", "costmap", "social")
-DEFAULT_WEIGHTS = (1.0, 0.6, 0.8, 2.0, 2.0)  # paper Table "Controller parameters", SFW column
+DEFAULT_WEIGHTS = SFW_WEIGHTS  # the paper's static SFW weights
 
 
 @dataclass

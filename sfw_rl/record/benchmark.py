@@ -22,6 +22,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from sfw_rl.constants import SFW_WEIGHTS
 from sfw_rl.record.episode import EpisodeRecord, synthetic_episode
 from sfw_rl.record.mcap_reader import read_episode
 from sfw_rl.record.mcap_writer import McapEpisodeWriter, write_episode
@@ -87,7 +88,7 @@ def _rollout(env: SFWEnv, agent_steps: int) -> EpisodeBatch:
     from sfw_rl.envs.rollout import constant_weights, run_episodes
 
     env.sim.generator.manual_seed(0)
-    policy = constant_weights(torch.tensor([1.0, 0.6, 0.8, 2.0, 2.0]))
+    policy = constant_weights(torch.tensor(SFW_WEIGHTS))
     scenario = torch.arange(env.batch_size[0]) % len(env.sim.bank)
     return run_episodes(env, policy, scenario, max_agent_steps=agent_steps)
 
