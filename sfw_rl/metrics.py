@@ -1,4 +1,4 @@
-"""Episode metrics (HuNavSim definitions, reference section 4, its defects fixed), batched over episodes.
+"""Episode metrics (HuNavSim definitions, docs/model.md section 4, its defects fixed), batched over episodes.
 
 Every metric is defined once here so that evaluation, training logs and benchmarks report the same numbers.
 All functions take torch tensors on any device, work over ``[N episodes, T steps, P people]`` without

@@ -25,7 +25,7 @@ def world64():
 
 
 def test_scalar_sfm_matches_reference_vectors():
-    """The reference's own SFM formulas reproduce the test vectors of reference section 1."""
+    """The reference's own SFM formulas reproduce the test vectors of docs/model.md section 1."""
     p = SFMParams()
     fx, fy = social_force(2, 0.3, -1, 0, 0, 0, 0.5, 0, p, 0.0)  # on the pedestrian from the robot
     assert (fx, fy) == pytest.approx((0.37966, 0.46238), abs=1e-4)

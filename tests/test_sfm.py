@@ -1,4 +1,4 @@
-"""SFM forces and social work against the reference test vectors (sfw-reference section 1)."""
+"""SFM forces and social work against the test vectors of docs/model.md section 1."""
 
 import math
 

@@ -31,7 +31,7 @@ from sfw_rl.worlds.generator import Polyline
 
 ROBOT_RADIUS = 0.4
 CONF = Path(__file__).resolve().parents[1] / "conf" / "scenario"
-# sfw-reference.md section 3: (start x, y, yaw), (goal x, y)
+# the paper's start poses and goals (docs/worlds.md): (start x, y, yaw), (goal x, y)
 PAPER_TABLE = {
     "ep01": ((8.80, 8.32, -3.000), (2.49, 8.11)),
     "ep02": ((1.50, 8.51, -1.571), (0.76, 2.00)),

@@ -1,5 +1,5 @@
 # SFW planner (sfw_rl/planner/config.py:PlannerConfig; docs/planner.md). Paper Table "Controller
-# parameters" and, where the paper is silent, the official planner config (reference section 2).
+# parameters" and, where the paper is silent, the published planner's config (docs/model.md section 2).
 name: sfw
 device: ${device}
 dtype: float32

@@ -1,8 +1,8 @@
 """Scalar reference of the SFW planner: plain Python loops over candidates, rollout steps, people and
 laser points, with the ``math`` module. Used only by tests and the benchmark.
 
-It is a direct reading of the algorithm in docs/planner.md (reference section 2, defects fixed), written
-independently of :mod:`sfw_rl.planner.sfw`, including its own scalar SFM formulas (reference section 1),
+It is a direct reading of the algorithm in docs/planner.md (docs/model.md section 2, defects fixed), written
+independently of :mod:`sfw_rl.planner.sfw`, including its own scalar SFM formulas (docs/model.md section 1),
 so that agreement between the two checks the batched planner's tensor bookkeeping: broadcasting,
 masking, the order of the rollout updates and the selection rules.
 """

@@ -158,7 +158,7 @@ def pad_paths(paths: list[np.ndarray], device, dtype=torch.float32) -> tuple[Ten
 
 def lookahead(pos: Tensor, path: Tensor, length: Tensor, progress: Tensor, tolerance: float,
               window: int = 80) -> tuple[Tensor, Tensor]:
-    """Local waypoint [B,2] and updated progress index [B] (reference section 2).
+    """Local waypoint [B,2] and updated progress index [B] (docs/model.md section 2, local waypoint).
 
     The farthest path pose (at or after ``progress``) within ``tolerance`` of the robot, then forward to
     the first pose at or beyond ``tolerance``; with no pose within range, the nearest pose ahead.

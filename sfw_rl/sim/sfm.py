@@ -21,7 +21,7 @@ _TINY = 1e-9
 
 @dataclass(frozen=True)
 class SFMParams:
-    """SFM constants; defaults from lightsfm (reference section 1)."""
+    """SFM constants; defaults from lightsfm (docs/model.md section 1)."""
 
     goal_weight: float = 2.0  # w_g
     relaxation_time: float = 0.5  # tau, seconds
