@@ -57,6 +57,10 @@ class TaskConfig:
         self.env.validate(self.sim.dt, self.planner.rate_hz)
 
 
+# what the in-training evaluation logs (train.Trainer._held_out with prefix "eval"): best_metric picks from these
+EVAL_KEYS = ("eval/success", "eval/collision", "eval/return")
+
+
 @dataclass
 class TrainConfig(TaskConfig):
     name: str = "train"
@@ -95,3 +99,7 @@ def validate_train(cfg: TrainConfig) -> None:
         raise ValueError(f"checkpoint_every_frames: must be > 0, got {cfg.checkpoint_every_frames}")
     if cfg.evaluation.runs < 1:
         raise ValueError(f"evaluation.runs: must be >= 1, got {cfg.evaluation.runs}")
+    for name in ("best_metric", "best_tie_break"):
+        key = getattr(cfg, name)
+        if key and key not in EVAL_KEYS:  # a typo would silently never write best.pt
+            raise ValueError(f"{name}: {key!r} is not an evaluation key (one of {', '.join(EVAL_KEYS)}, or \"\")")

@@ -31,7 +31,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.weight_update import SharedMemWeightSyncScheme
 from tqdm import tqdm
 
-from sfw_rl.agent.replay import MemmapReplay
+from sfw_rl.agent.replay import MemmapReplay, ReplayBufferError
 from sfw_rl.agent.sac import LOSS_NAMES, SAC, DecayingRandomPolicy, Learner, make_actor
 from sfw_rl.checkpoint import BEST, CheckpointError, load_checkpoint, save_checkpoint
 from sfw_rl.config import TrainConfig, register, validate_train
@@ -263,6 +263,8 @@ class Trainer:
             self.sac.load_state_dict(state["sac"])
             self.learner.load_state_dict(state["optim"])
             self.buffer.restore(folder / "buffer", state["buffer"])
+        except ReplayBufferError as e:
+            raise CheckpointError(str(e)) from None
         except (KeyError, RuntimeError, ValueError, FileNotFoundError) as e:
             raise CheckpointError(f"{state['_path']}: does not match this model/config "
                                   f"({type(e).__name__}: {str(e).splitlines()[0][:160]})") from None

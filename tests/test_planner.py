@@ -80,11 +80,14 @@ def test_config_validation_names_the_field():
              ({"n_w": 4}, "planner.n_w"), ({"weights": [1, 1, 1, 1]}, "planner.weights"),
              ({"weights": [1, 1, 1, 1, -1]}, "planner.weights"), ({"v_min": 1.0}, "planner.v_min"),
              ({"inflation_radius": 0.3}, "planner.inflation_radius"),
+             ({"inflation_radius": 0.6}, "planner.inflation_radius"),  # 12 cells: beyond the laser costmap's kernel
+             ({"costmap_resolution": 0.04}, "planner.inflation_radius"),
              ({"laser_stride": 0}, "planner.laser_stride"),
              ({"obstacle_mode": "max"}, "planner.obstacle_mode")]
     for kw, field in cases:
         with pytest.raises(ValueError, match=field):
             replace(PlannerConfig(), **kw).validate()
+    replace(PlannerConfig(), inflation_radius=0.6, costmap="static").validate()  # the static map has no such limit
 
 
 @pytest.mark.parametrize("name", ["sfw", "dwa"])

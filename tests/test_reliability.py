@@ -116,6 +116,8 @@ BAD = [
     ("sim.dt=-0.1", "sim.dt: must be > 0"),
     ("env.agent_period=0.55", "env.agent_period = 0.55 s is not a whole multiple"),
     ("planner.rate_hz=7", "planner.rate_hz period"),
+    ("best_metric=eval/sucess", "best_metric: 'eval/sucess' is not an evaluation key"),
+    ("planner.inflation_radius=0.8", "planner.inflation_radius: inflation_radius / costmap_resolution must be <= 11"),
 ]
 
 

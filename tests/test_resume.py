@@ -176,6 +176,19 @@ def test_restore_refuses_a_different_buffer_capacity(tmp_path):
         other.restore(tmp_path / "a")
 
 
+def test_restore_refuses_a_truncated_buffer_file_with_its_path(tmp_path):
+    trainer = Trainer(config(), tmp_path / "a")
+    trainer.buffer.extend({"observation": torch.zeros(8, trainer.obs_size), "reward": torch.ones(8)})
+    trainer.save()
+    reward = tmp_path / "a" / "checkpoints" / "buffer" / "reward.bin"
+    size = reward.stat().st_size
+    with open(reward, "r+b") as f:
+        f.truncate(size // 2)  # a partial copy
+    with pytest.raises(CheckpointError, match=rf"reward.bin: replay buffer file is {size // 2} bytes, expected {size}"):
+        Trainer(config(), tmp_path / "a").restore(tmp_path / "a")
+    assert reward.stat().st_size == size // 2  # refused without zero-filling what was there
+
+
 def test_best_checkpoint_by_success_then_return(tmp_path):
     trainer = Trainer(config(), tmp_path)
     best = tmp_path / "checkpoints" / "best.pt"

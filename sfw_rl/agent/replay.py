@@ -24,6 +24,10 @@ import torch
 META = "meta.json"
 
 
+class ReplayBufferError(RuntimeError):
+    """The replay buffer files of a checkpoint are missing, truncated or of another size."""
+
+
 class MemmapReplay:
     def __init__(self, capacity: int, folder: Path, undo_rows: int):
         self.capacity = int(capacity)
@@ -109,8 +113,8 @@ class MemmapReplay:
         the checkpoint ``meta`` describes."""
         source = Path(source)
         if int(meta["capacity"]) != self.capacity:
-            raise ValueError(f"replay buffer capacity {meta['capacity']} in the checkpoint, {self.capacity} here "
-                             "(agent.buffer_size)")
+            raise ReplayBufferError(f"{source}: replay buffer capacity {meta['capacity']} in the checkpoint, "
+                                    f"{self.capacity} here (agent.buffer_size)")
         spec = {k: (list(s), d) for k, (s, d) in json.loads(meta["spec"]).items()}
         if not spec:
             return
@@ -120,9 +124,16 @@ class MemmapReplay:
                 shutil.copyfile(source / f"{k}.bin", self._path(k))
             if meta.get("undo"):
                 shutil.copyfile(source / meta["undo"], self.folder / meta["undo"])
-        for k in spec:
-            if not self._path(k).exists():
-                raise FileNotFoundError(f"{self._path(k)}: replay buffer file missing")
+        for k, (shape, dtype_name) in spec.items():
+            path = self._path(k)
+            if not path.exists():
+                raise ReplayBufferError(f"{path}: replay buffer file missing")
+            expected = self.capacity * torch.Size(shape).numel() * getattr(torch, dtype_name).itemsize
+            if path.stat().st_size != expected:  # a partial copy: never zero-fill it and train on nothing
+                raise ReplayBufferError(f"{path}: replay buffer file is {path.stat().st_size} bytes, expected "
+                                        f"{expected} (agent.buffer_size x field size)")
+        if meta.get("undo") and not (self.folder / meta["undo"]).exists():
+            raise ReplayBufferError(f"{self.folder / meta['undo']}: undo rows of the checkpoint missing")
         self._allocate(spec, fresh=False)
         if meta.get("undo"):
             undo = torch.load(self.folder / meta["undo"], weights_only=True)

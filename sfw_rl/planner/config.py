@@ -17,6 +17,7 @@ COSTMAPS = ("laser", "static", "both")
 OBSTACLE_MODES = ("sum", "mean", "nearest")
 DTYPES = ("float32", "float64")
 # Project-wide order of the five cost weights (and of the agent's action).
+MAX_KERNEL_CELLS = 11  # inflation radius in costmap cells that the laser costmap supports
 DEFAULT_WEIGHTS = SFW_WEIGHTS  # the paper's static SFW weights
 
 
@@ -179,6 +180,12 @@ def validate_planner_config(cfg) -> None:
     if cfg.inflation_radius < inscribed:
         raise _fail("inflation_radius",
                     f"must be >= the inscribed radius {inscribed}, got {cfg.inflation_radius}")
+    kernel = math.ceil(cfg.inflation_radius / cfg.costmap_resolution - 1e-9)
+    # the laser costmap's uint8 distance transform holds squared offsets up to MAX_KERNEL_CELLS**2
+    if cfg.costmap != "static" and kernel > MAX_KERNEL_CELLS:
+        raise _fail("inflation_radius",
+                    f"inflation_radius / costmap_resolution must be <= {MAX_KERNEL_CELLS} cells, got "
+                    f"{cfg.inflation_radius} / {cfg.costmap_resolution} = {kernel}")
     w = list(cfg.weights)
     if len(w) != len(WEIGHT_NAMES) or not all(isinstance(x, (int, float)) and math.isfinite(x) and x >= 0
                                               for x in w):
