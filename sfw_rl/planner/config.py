@@ -86,7 +86,7 @@ class PlannerConfig:
     progress_distance: float = 0.5  # the robot must move this far ...
     progress_time: float = 10.0  # ... within this long, else the controller fails
     recovery_wait: float = 5.0  # recovery: cancel (stop), wait, clear costmaps, retry
-    max_recoveries: int = 6  # retries before the navigation fails (the episode ends as a failure)
+    max_recoveries: int = 6  # retries before navigation fails (the robot then stays stopped: a timeout)
 
     # SFM used for the social work and the prediction (the reference read these and never applied them)
     obstacle_mode: str = "mean"  # over laser points: sum | mean | nearest
