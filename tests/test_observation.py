@@ -159,3 +159,16 @@ def test_range_edge_and_three_slots():
     assert n[0, 7:19].tolist() == approx([0.0, -0.6, 0.0, 0.0, -0.5, -0.2, 0.4, 0.0,
                                           0.75, math.sqrt(18) / 5 * 2 - 1, 0.6, 0.5])
     assert n[0, 19:].tolist() == approx([0.0] * 36)
+
+
+def test_standing_person_has_orientation_zero_whatever_the_robot_yaw():
+    # robot facing 1 rad; a person 2 m ahead along that heading, standing: atan2(0, 0) - yaw would give -1 rad
+    yaw = 1.0
+    pose = torch.tensor([[0.0, 0.0, yaw]])
+    people = torch.tensor([[[2 * math.cos(yaw), 2 * math.sin(yaw)], [0.0, -1.0]]])
+    vel = torch.tensor([[[0.0, 0.0], [0.5, 0.0]]])  # the second walks +x: orientation -yaw in the robot frame
+    raw = observe(pose, torch.tensor([[5.0, 5.0]]), torch.tensor([WEIGHTS]), people, vel,
+                  torch.ones(1, 2, dtype=torch.bool), torch.zeros(1, 36), K, RANGE)
+    assert raw[0, 7:11].tolist() == approx([wrap(-math.pi / 2 - yaw), 1.0, 0.5, -yaw])  # nearest: the walker
+    assert raw[0, 11:15].tolist() == approx([0.0, 2.0, 0.0, 0.0], abs=1e-6)  # standing, dead ahead: orientation 0
+

@@ -1,7 +1,8 @@
 """The agent's 59-value observation (paper section 3.3) and its normalised copy for the networks.
 
 Layout: goal angle and distance (robot frame, polar) [2], previous weights [5], the 4 closest people
-within range as (angle, distance, speed, orientation) in the robot frame, padded at the range [16],
+within range as (angle, distance, speed, orientation) in the robot frame, padded at the range [16]
+(a standing person's orientation is 0),
 36 min-pooled LiDAR sectors saturated at 3 m [36].
 """
 
@@ -15,6 +16,7 @@ from torch import Tensor
 from sfw_rl.sim.sfm import wrap_angle
 
 OBS_SIZE = 59
+STANDING_SPEED = 1e-3  # m/s: slower people count as standing (orientation 0)
 
 
 def observe(pose: Tensor, goal: Tensor, prev_weights: Tensor, people_pos: Tensor, people_vel: Tensor,
@@ -43,7 +45,9 @@ def observe(pose: Tensor, goal: Tensor, prev_weights: Tensor, people_pos: Tensor
     v = people_vel.gather(1, order.unsqueeze(-1).expand(b, k, 2))
     angle = wrap_angle(torch.atan2(r[..., 1], r[..., 0]) - yaw[:, None])
     speed = torch.linalg.vector_norm(v, dim=-1)
-    orient = wrap_angle(torch.atan2(v[..., 1], v[..., 0]) - yaw[:, None])
+    # a standing person has no heading: 0, not atan2(0, 0) - yaw (which would feed the robot's own yaw back)
+    orient = torch.where(speed > STANDING_SPEED, wrap_angle(torch.atan2(v[..., 1], v[..., 0]) - yaw[:, None]),
+                         torch.zeros_like(speed))
     zero = torch.zeros_like(d)
     people = torch.stack((torch.where(present, angle, zero), torch.where(present, d, zero + people_range),
                           torch.where(present, speed, zero), torch.where(present, orient, zero)), -1)

@@ -157,7 +157,7 @@ def observation_layout(spec: ObservationSpec) -> list[dict]:
              "meaning": f"centre distance of {what} ({spec.people_range:g} if none)"},
             {"name": f"person_{k}_speed", "unit": "m/s", "meaning": f"speed of {what} (0 if none)"},
             {"name": f"person_{k}_orientation", "unit": "rad",
-             "meaning": f"direction of motion of {what} relative to the robot's heading (0 if none)"},
+             "meaning": f"direction of motion of {what} relative to the robot's heading (0 if none or standing)"},
         ]
     width = 360.0 / spec.sectors
     for j in range(spec.sectors):
