@@ -8,8 +8,10 @@ from pathlib import Path
 
 import pytest
 import torch
+from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
+from sfw_rl.config import register
 from sfw_rl.planner import (
     AT_GOAL,
     BLOCKED,
@@ -90,20 +92,24 @@ def test_config_validation_names_the_field():
     replace(PlannerConfig(), inflation_radius=0.6, costmap="static").validate()  # the static map has no such limit
 
 
-@pytest.mark.parametrize("name", ["sfw", "dwa"])
-def test_yaml_configs_match_schema(name):
-    """The Hydra group files use exactly the schema's keys; dwa differs from sfw only by name and w_s."""
-    node = OmegaConf.create({"device": "cpu", "planner": OmegaConf.load(CONF / f"{name}.yaml")})
-    OmegaConf.resolve(node)  # ${device} points at the app root, as in conf/train.yaml
-    cfg = OmegaConf.merge(OmegaConf.structured(PlannerConfig), node.planner)
-    obj: PlannerConfig = OmegaConf.to_object(cfg)
-    obj.validate()
-    assert set(OmegaConf.load(CONF / f"{name}.yaml")) == set(PlannerConfig.__dataclass_fields__)
-    assert obj.name == name
-    expected = [1.0, 0.6, 0.8, 2.0, 2.0 if name == "sfw" else 0.0]
-    assert obj.weights == expected
-    base = replace(obj, name="sfw", weights=[1.0, 0.6, 0.8, 2.0, 2.0])
-    assert base == replace(PlannerConfig(), device="cpu")
+def test_yaml_configs_match_schema():
+    """sfw.yaml uses exactly the schema's keys and equals its defaults; dwa.yaml holds only what differs
+    (name and the social weight 0) and composes to sfw otherwise."""
+    assert set(OmegaConf.load(CONF / "sfw.yaml")) == set(PlannerConfig.__dataclass_fields__)
+    assert set(OmegaConf.load(CONF / "dwa.yaml")) == {"defaults", "name", "weights"}
+    register()
+    composed = {}
+    with initialize_config_dir(str(CONF.parent), version_base="1.3"):
+        for name in ("sfw", "dwa"):
+            cfg = compose("train", overrides=[f"planner={name}"])
+            obj: PlannerConfig = OmegaConf.to_object(cfg).planner
+            obj.validate()
+            composed[name] = obj
+    sfw, dwa = composed["sfw"], composed["dwa"]
+    assert (sfw.name, sfw.weights) == ("sfw", [1.0, 0.6, 0.8, 2.0, 2.0])
+    assert (dwa.name, dwa.weights) == ("dwa", [1.0, 0.6, 0.8, 2.0, 0.0])
+    assert replace(dwa, name="sfw", weights=sfw.weights) == sfw
+    assert sfw == replace(PlannerConfig(), device="cpu")
 
 
 def test_candidate_grid():

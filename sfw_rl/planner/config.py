@@ -1,8 +1,8 @@
 """Structured configuration of the SFW planner (Hydra schema of the ``planner`` group).
 
 Defaults are the paper's controller parameters and, where the paper is silent, the official planner
-and nav2 configuration; docs/planner.md lists them and every departure. ``conf/planner/sfw.yaml`` and
-``conf/planner/dwa.yaml`` list the same keys; the DWA baseline is this planner with the social weight 0.
+and nav2 configuration; docs/planner.md lists them and every departure. ``conf/planner/sfw.yaml`` lists
+every key; ``conf/planner/dwa.yaml`` is sfw plus its two differences (the name, the social weight 0).
 """
 
 from __future__ import annotations
