@@ -75,15 +75,20 @@ def _number(path: Path, meta: dict, key: str) -> float:
     return float(v)
 
 
+def _read_yaml(path: Path, error: type[Exception], what: str):
+    """The parsed YAML of ``path``, or ``error`` with one line naming the file."""
+    if not path.is_file():
+        raise error(f"{path}: no such {what}")
+    try:
+        return yaml.safe_load(path.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError) as e:
+        raise error(f"{path}: <yaml>: not valid YAML ({str(e).splitlines()[0]})") from None
+
+
 def read_map(path: str | Path) -> OccupancyMap:
     """Parse a map_server YAML and its image; raises :class:`MapError` with one line naming file and field."""
     path = Path(path)
-    if not path.is_file():
-        raise MapError(f"{path}: no such map file")
-    try:
-        meta = yaml.safe_load(path.read_text())
-    except (yaml.YAMLError, UnicodeDecodeError) as e:
-        raise MapError(f"{path}: <yaml>: not valid YAML ({str(e).splitlines()[0]})") from None
+    meta = _read_yaml(path, MapError, "map file")
     if not isinstance(meta, dict):
         raise _fail(path, "<top>", "expected a mapping of map_server fields (image, resolution, origin, ...)")
     if "image" not in meta:
@@ -382,12 +387,7 @@ def dump_world(data: dict, header: str = "") -> str:
 def load_scenarios(path: str | Path) -> dict:
     """A mapping of scenario name to scenario (world-format fields), or a world file's ``scenarios``."""
     path = Path(path)
-    if not path.is_file():
-        raise WorldError(f"{path}: no such scenarios file")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
-        raise WorldError(f"{path}: <yaml>: not valid YAML ({str(e).splitlines()[0]})") from None
+    data = _read_yaml(path, WorldError, "scenarios file")
     if isinstance(data, dict) and isinstance(data.get("scenarios"), dict):
         data = data["scenarios"]
     if not isinstance(data, dict) or not data:
