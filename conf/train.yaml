@@ -12,6 +12,7 @@ defaults:
   - collector: multi_sync
   - logger: csv
   - evaluation: default
+  - scenario@evaluation.scenario: validation
   - record: default
   - _self_
 

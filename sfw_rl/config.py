@@ -21,9 +21,11 @@ from sfw_rl.worlds.generator import EpisodeRef, ScenarioConfig
 
 @dataclass
 class EvalConfig:
-    """Deterministic (mean-action) evaluation on held-out scenarios during training."""
+    """Deterministic (mean-action) evaluation on held-out scenarios during training: the validation set
+    (``scenario``, conf/scenario/validation.yaml), or the named ``episodes`` when listed."""
 
-    episodes: list[EpisodeRef] = field(default_factory=list)  # empty = every scenario of the default world
+    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
+    episodes: list[EpisodeRef] = field(default_factory=list)  # non-empty: these named episodes instead
     runs: int = 2  # seeded runs per scenario (they differ by the scenario's randomisation)
     every_frames: int = 20_000
     max_agent_steps: int = 0  # cut evaluation episodes after this many agent steps (0: their time limit)

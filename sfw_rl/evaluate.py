@@ -22,20 +22,22 @@ from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+from sfw_rl.baselines import StallRule, StallRuleConfig, default_oracle_grid, oracle_choice
 from sfw_rl.checkpoint import CheckpointError
 from sfw_rl.config import TaskConfig
-from sfw_rl.constants import STATIC_BEST_WEIGHTS
+from sfw_rl.constants import DWA_WEIGHTS, SFW_WEIGHTS, STATIC_BEST_WEIGHTS
 from sfw_rl.envs.config import WeightsConfig
 from sfw_rl.envs.rollout import EpisodeBatch, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
 from sfw_rl.metrics import Trajectories, compute_metrics
 from sfw_rl.planner.recovery import RECOVERY
-from sfw_rl.policy_io import load_policy
+from sfw_rl.policy_io import OBSERVATION_ENV_KEYS, load_policy_and_config
 from sfw_rl.report import write_report
 from sfw_rl.sim.world import Scenario, World
 from sfw_rl.worlds.generator import resolve_scenarios
 
-METHODS = ("planner", "dwa", "sfw", "sfw_sac", "static_best")
+METHODS = ("planner", "dwa", "sfw", "sfw_sac", "static_best", "stall_rule", "oracle_static")
+ORACLE = "oracle_static"
 
 
 @dataclass
@@ -46,35 +48,51 @@ class EvaluateConfig(TaskConfig):
     threads: int = 1  # torch intra-op threads (see TrainConfig.threads); 0 = torch's default
     methods: list[str] = field(default_factory=lambda: ["planner"])
     checkpoint: str | None = None  # a training run folder or checkpoint file, for sfw_sac
+    # or several (one per training seed): sfw_sac runs each as sfw_sac@<i>, and the report adds their mean
+    # over seeds with a 95% interval
+    checkpoints: list[str] = field(default_factory=list)
     runs: int = 1
     static_best: list[float] = field(default_factory=lambda: list(STATIC_BEST_WEIGHTS))  # sfw_rl/constants.py
+    stall_rule: StallRuleConfig = field(default_factory=StallRuleConfig)  # sfw_rl/baselines.py
+    # the weight sets oracle_static picks from (sfw_rl/baselines.py)
+    oracle_grid: list[list[float]] = field(default_factory=default_oracle_grid)
     n_boot: int = 1000
     plots: bool = True
     suite_name: str = "custom"  # set by the suite group (e.g. suite=paper)
     plot_episodes: list[str] = field(default_factory=list)  # empty = the first four
 
+    def policy_paths(self) -> list[str]:
+        return ([self.checkpoint] if self.checkpoint else []) + list(self.checkpoints)
+
     def validate(self) -> None:
         unknown = [m for m in self.methods if m not in METHODS]
         if unknown:
             raise ValueError(f"methods: unknown method {unknown[0]!r} (known: {', '.join(METHODS)})")
-        if "sfw_sac" in self.methods and not self.checkpoint:
-            raise ValueError("checkpoint: method sfw_sac needs checkpoint=<training run folder or .pt file>")
+        if "sfw_sac" in self.methods and not self.policy_paths():
+            raise ValueError("checkpoint: method sfw_sac needs checkpoint=<training run folder or .pt file> "
+                             "(or checkpoints=[...])")
         if self.runs < 1:
             raise ValueError(f"runs: must be >= 1, got {self.runs}")
         if len(self.static_best) != 5 or any(w < 0 for w in self.static_best):
             raise ValueError(f"static_best: expected 5 weights >= 0, got {list(self.static_best)}")
+        self.stall_rule.validate()
+        if not self.oracle_grid or any(len(w) != 5 or min(w) < 0 for w in self.oracle_grid):
+            raise ValueError("oracle_grid: expected a non-empty list of weight sets, 5 weights >= 0 each")
         self.validate_task()
 
 
 ConfigStore.instance().store(name="evaluate_schema", node=EvaluateConfig)
 
 
-def method_weights(cfg: EvaluateConfig, method: str) -> torch.Tensor | None:
-    """Static weights [5] of a method (None for the learned policy)."""
-    sfw = list(WeightsConfig().initial)
-    table = {"planner": list(cfg.planner.weights), "sfw": sfw, "dwa": sfw[:4] + [0.0],
+def method_weights(cfg: EvaluateConfig, method: str, grid_index: int = -1) -> torch.Tensor | None:
+    """Static weights [5] of a method (None for the state-dependent ones: the learned policy, the stall rule)."""
+    if method in ("sfw_sac", "stall_rule"):
+        return None
+    if method == ORACLE:
+        return torch.tensor(cfg.oracle_grid[grid_index], dtype=torch.float32)
+    table = {"planner": list(cfg.planner.weights), "sfw": list(SFW_WEIGHTS), "dwa": list(DWA_WEIGHTS),
              "static_best": list(cfg.static_best)}
-    return None if method == "sfw_sac" else torch.tensor(table[method], dtype=torch.float32)
+    return torch.tensor(table[method], dtype=torch.float32)
 
 
 @dataclass
@@ -87,47 +105,76 @@ class WorldResult:
     metrics: dict[str, torch.Tensor]
 
 
-def evaluate_world(cfg: EvaluateConfig, world: World, scenarios: list[Scenario], policy,
+def sac_label(k: int, n: int) -> str:
+    """The method name of policy ``k`` of ``n`` (``sfw_sac`` alone, ``sfw_sac@k`` for several seeds)."""
+    return "sfw_sac" if n == 1 else f"sfw_sac@{k}"
+
+
+def evaluate_world(cfg: EvaluateConfig, world: World, scenarios: list[Scenario], policies: list | None,
                    out_dir: Path | None = None) -> WorldResult:
     names = [s.name for s in scenarios]
-    rows = [(m, si, r) for m in cfg.methods for si in range(len(scenarios)) for r in range(cfg.runs)]
+    policies = policies or []
+    # (method, scenario, run, k): k is the oracle's grid index (oracle_static runs every grid set, then keeps
+    # one per scenario) or the policy index of sfw_sac, -1 otherwise
+    many = {ORACLE: range(len(cfg.oracle_grid)), "sfw_sac": range(len(policies))}
+    rows = [(m, si, r, k) for m in cfg.methods for si in range(len(scenarios)) for r in range(cfg.runs)
+            for k in many.get(m, (-1,))]
     env_cfg = replace(cfg.env, batch_size=len(rows))
-    # the seed depends on the world only, so adding a method does not change the other methods' runs
     parts = EnvParts(world=world, scenarios=scenarios, sim=replace(cfg.sim), planner=cfg.planner, env=env_cfg,
                      reward=cfg.reward, weights=cfg.weights, seed=cfg.seed)
     recording = out_dir is not None and (cfg.record.mcap or cfg.record.rrd)
     env = SFWEnv(parts, device=cfg.device, clamp_actions=False, trace=True, trace_candidates=recording)
     row_weights = torch.zeros(len(rows), 5)
-    learned = torch.zeros(len(rows), dtype=torch.bool)
-    for i, (m, _, _) in enumerate(rows):
-        w = method_weights(cfg, m)
-        if w is None:
-            learned[i] = True
-        else:
+    for i, (m, _, _, k) in enumerate(rows):
+        w = method_weights(cfg, m, k)
+        if w is not None:
             row_weights[i] = w
-    row_weights, learned = row_weights.to(env.device), learned.to(env.device)
+    row_weights = row_weights.to(env.device)
+    ruled = torch.tensor([m == "stall_rule" for m, *_ in rows], device=env.device)
+    learned = [torch.tensor([m == "sfw_sac" and k == j for m, _, _, k in rows], device=env.device)
+               for j in range(len(policies))]
+    rule = StallRule(cfg.stall_rule, env) if bool(ruled.any()) else None
 
     def act(td: TensorDictBase) -> torch.Tensor:
-        if policy is None or not learned.any():
-            return row_weights
-        with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-            a = policy(td.clone()).get("action")
-        return torch.where(learned.unsqueeze(-1), a, row_weights)
+        w = row_weights
+        if rule is not None:
+            w = torch.where(ruled.unsqueeze(-1), rule(td), w)
+        for policy, mine in zip(policies, learned, strict=True):
+            with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+                a = policy(td.clone()).get("action")
+            w = torch.where(mine.unsqueeze(-1), a, w)
+        return w
 
-    scen_idx = torch.tensor([si for _, si, _ in rows])
-    # every run r of a scenario gets the same randomisation draw for all methods: reseed per world
+    scen_idx = torch.tensor([si for _, si, _, _ in rows])
+    # paired: run r of a scenario starts from the same randomisation draw for every method (and every
+    # oracle grid set), and the draws depend on the seed and the scenarios only, not on the methods listed
+    draw = torch.tensor([si * cfg.runs + r for _, si, r, _ in rows])
     env.sim.generator.manual_seed(cfg.seed)
-    batch = run_episodes(env, act, scen_idx)
+    batch = run_episodes(env, act, scen_idx, draw=draw)
     metrics = episode_metrics(env, batch)
+    keep = torch.arange(len(rows))
+    if ORACLE in cfg.methods:  # the oracle's rows: the chosen grid set of each scenario
+        grid = torch.tensor([k for *_, k in rows])
+        oracle = grid >= 0
+        chosen = oracle_choice(batch.success[oracle].cpu(), batch.time[oracle].cpu(), scen_idx[oracle],
+                               grid[oracle], len(cfg.oracle_grid))
+        mask = ~oracle
+        mask[oracle.nonzero().squeeze(-1)[chosen]] = True
+        keep = mask.nonzero().squeeze(-1)
+        batch = batch.select(keep)
+        metrics = {k: v[keep.to(v.device)] for k, v in metrics.items()}
+        rows = [rows[i] for i in keep.tolist()]
+    label = lambda m, k: sac_label(k, len(policies)) if m == "sfw_sac" else m  # noqa: E731
     if recording:
         from sfw_rl.record import write_batch
 
-        first_runs = [i for i, (_, _, r) in enumerate(rows) if r == 0][: cfg.record.max_episodes]
+        first_runs = [i for i, (_, _, r, _) in enumerate(rows) if r == 0][: cfg.record.max_episodes]
         write_batch(batch, env, out_dir / "recordings", mcap=cfg.record.mcap, rrd=cfg.record.rrd,
-                    max_episodes=cfg.record.max_episodes, methods=[m for m, _, _ in rows], metrics=metrics,
+                    max_episodes=cfg.record.max_episodes, methods=[label(m, k) for m, _, _, k in rows],
+                    metrics=metrics,
                     meta={"config": OmegaConf.to_container(OmegaConf.structured(cfg))}, rows=first_runs)
-    return WorldResult(world.name, [names[si] for _, si, _ in rows], [m for m, _, _ in rows],
-                       [r for _, _, r in rows], batch, metrics)
+    return WorldResult(world.name, [names[si] for _, si, _, _ in rows], [label(m, k) for m, _, _, k in rows],
+                       [r for _, _, r, _ in rows], batch, metrics)
 
 
 def episode_metrics(env: SFWEnv, batch: EpisodeBatch) -> dict[str, torch.Tensor]:
@@ -148,13 +195,44 @@ def episode_metrics(env: SFWEnv, batch: EpisodeBatch) -> dict[str, torch.Tensor]
     return m
 
 
+def adopt_policy_observation(cfg: EvaluateConfig, trained: dict, quiet: bool = False) -> None:
+    """Build the env the way the policy was trained: its weight ranges and initial weights (the previous
+    weights it observes at a reset, and their normalisation) and the env settings its observation depends
+    on. Static methods are unaffected (their weights are not clamped to the ranges)."""
+    changed = []
+    if "weights" in trained:
+        w = WeightsConfig(**{k: list(v) for k, v in trained["weights"].items()})
+        if w != cfg.weights:
+            changed.append("weights")
+            cfg.weights = w
+    env = trained.get("env", {})
+    for key in OBSERVATION_ENV_KEYS:
+        value = env.get(key, False if key == "observe_motion" else getattr(cfg.env, key))
+        if value != getattr(cfg.env, key):
+            changed.append(f"env.{key}")
+            setattr(cfg.env, key, type(getattr(cfg.env, key))(value))
+    if changed and not quiet:
+        print(f"evaluate: sfw_sac's checkpoint was trained with other {', '.join(changed)}; using its values "
+              "for every row", file=sys.stderr)
+
+
 def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
     if cfg.threads > 0:
         torch.set_num_threads(cfg.threads)
-    policy = load_policy(cfg.checkpoint, cfg.device) if "sfw_sac" in cfg.methods else None
+    policies = []
+    if "sfw_sac" in cfg.methods:
+        loaded = [load_policy_and_config(p, cfg.device) for p in cfg.policy_paths()]
+        policies = [actor for actor, _ in loaded]
+        adopt_policy_observation(cfg, loaded[0][1])
+        for path, (_, trained) in zip(cfg.policy_paths()[1:], loaded[1:], strict=True):
+            other = replace(cfg, weights=replace(cfg.weights), env=replace(cfg.env))
+            adopt_policy_observation(other, trained, quiet=True)
+            if other.weights != cfg.weights or other.env != cfg.env:
+                raise ValueError(f"checkpoints: {path} was trained with other weight ranges or observation "
+                                 f"settings than {cfg.policy_paths()[0]}; evaluate them in separate runs")
     start = time.perf_counter()
     groups = resolve_scenarios(cfg.scenario, cfg.sim.robot.radius)
-    results = [evaluate_world(cfg, world, scenarios, policy, out_dir) for world, scenarios in groups]
+    results = [evaluate_world(cfg, world, scenarios, policies, out_dir) for world, scenarios in groups]
     elapsed = time.perf_counter() - start
     summary = write_report(cfg, results, out_dir, elapsed)
     return summary

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import torch
 
 from sfw_rl.metrics import PROXEMICS_BANDS
-from sfw_rl.stats import stratified_bootstrap_ci
+from sfw_rl.stats import seed_interval, stratified_bootstrap_ci
 
 if TYPE_CHECKING:
     from sfw_rl.evaluate import EvaluateConfig, WorldResult
@@ -19,6 +19,8 @@ if TYPE_CHECKING:
 # (metric key, column title, scale, success-only like the paper's table)
 COLUMNS = (
     ("success", "Success %", 100.0, False),
+    ("collision", "Collision %", 100.0, False),
+    ("timeout", "Time-out %", 100.0, False),
     ("time_to_goal", "Time [s]", 1.0, True),
     ("path_length", "PL [m]", 1.0, True),
     ("avg_speed", "v_avg [m/s]", 1.0, True),
@@ -27,6 +29,32 @@ COLUMNS = (
     ("person_collisions", "person coll.", 1.0, False),
     ("min_dist_people", "min dist [m]", 1.0, False),
 )
+
+
+ORACLE_NOTE = ("", "oracle_static is an upper bound, not a method: each episode gets the weight set of a fixed grid "
+                   "that did best on that episode (sfw_rl/baselines.py).")
+
+
+def seed_rows(averages: list[dict], titles: list[str]) -> list[dict]:
+    """One row per method evaluated with several policies (``sfw_sac@0``, ``sfw_sac@1``, ...): the mean over
+    seeds of each seed's average row, and the Student-t interval over seeds."""
+    by_base: dict[str, list[dict]] = {}
+    for a in averages:
+        base, at, k = a["method"].partition("@")
+        if at and k.isdigit():
+            by_base.setdefault(base, []).append(a)
+    out = []
+    for base, rows in by_base.items():
+        if len(rows) < 2:
+            continue
+        row = {"episode": "average", "method": f"{base} ({len(rows)} seeds)", "runs": sum(r["runs"] for r in rows)}
+        for k in titles:
+            m, lo, hi = seed_interval([r[k] for r in rows])
+            if k.endswith(" %"):  # a rate: the interval is cut at what a rate can be
+                lo, hi = max(lo, 0.0), min(hi, 100.0)
+            row[k], row[f"{k} CI"] = m, (lo, hi)
+        out.append(row)
+    return out
 
 
 def _fmt(x: float, digits: int = 2) -> str:
@@ -65,7 +93,7 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
             succ = torch.tensor([r["success"] for r in sel])
             entry = {"episode": ep, "method": me, "runs": len(sel)}
             for key, title, scale, so in COLUMNS:
-                vals = torch.tensor([float(r["success"]) if key == "success" else r[key] for r in sel])
+                vals = torch.tensor([float(r[key]) for r in sel])
                 entry[title] = _cell(vals, succ, scale, so)
             table.append(entry)
     averages: list[dict] = []
@@ -77,7 +105,7 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
             groups = []
             for ep in episodes:
                 ep_runs = [r for r in sel if r["episode"] == ep]
-                vals = torch.tensor([float(r["success"]) if key == "success" else r[key] for r in ep_runs],
+                vals = torch.tensor([float(r[key]) for r in ep_runs],
                                     dtype=torch.float64)
                 if so:
                     vals = vals[torch.tensor([r["success"] for r in ep_runs], dtype=torch.bool)]
@@ -88,27 +116,35 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
         averages.append(avg)
 
     titles = [c[1] for c in COLUMNS]
+    seeds = seed_rows(averages, titles)
     with open(out_dir / "table.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["episode", "method", "runs", *titles, *(f"{t} ci_low" for t in titles),
                     *(f"{t} ci_high" for t in titles)])
         for t in table:
             w.writerow([t["episode"], t["method"], t["runs"], *(t[k] for k in titles)])
-        for a in averages:
+        for a in [*averages, *seeds]:
             w.writerow([a["episode"], a["method"], a["runs"], *(a[k] for k in titles),
                         *(a[f"{k} CI"][0] for k in titles), *(a[f"{k} CI"][1] for k in titles)])
     md = [f"# Evaluation: suite `{cfg.suite_name}`, methods {', '.join(methods)}, {cfg.runs} run(s) per episode",
           "", f"Time, path length, speed and SW_step are averaged over successful runs ('-': none). "
-          f"Wall time {elapsed:.1f} s.", "", "| Episode | Method | " + " | ".join(titles) + " |",
+          f"Wall time {elapsed:.1f} s.", *ORACLE_NOTE * ("oracle_static" in methods), "",
+          "| Episode | Method | " + " | ".join(titles) + " |",
           "|---|---|" + "---|" * len(titles)]
     for t in table:
         md.append(f"| {t['episode']} | {t['method']} | " + " | ".join(_fmt(t[k]) for k in titles) + " |")
     for a in averages:
         md.append(f"| **average** | **{a['method']}** | " + " | ".join(
             f"{_fmt(a[k])} [{_fmt(a[k + ' CI'][0])}, {_fmt(a[k + ' CI'][1])}]" for k in titles) + " |")
+    for a in seeds:
+        md += ["", f"**{a['method']}**: mean over seeds of each seed's average, with the 95% Student-t interval "
+               "over seeds.", "", "| Method | " + " | ".join(titles) + " |", "|---|" + "---|" * len(titles),
+               f"| {a['method']} | " + " | ".join(
+                   f"{_fmt(a[k])} [{_fmt(a[k + ' CI'][0])}, {_fmt(a[k + ' CI'][1])}]" for k in titles) + " |"]
     (out_dir / "table.md").write_text("\n".join(md) + "\n")
     summary = {"elapsed_s": elapsed, "methods": methods, "episodes": episodes,
-               "average": {a["method"]: {k: a[k] for k in titles} for a in averages}}
+               "average": {a["method"]: {k: a[k] for k in titles} for a in averages},
+               "seeds": {a["method"]: {k: [a[k], *a[f"{k} CI"]] for k in titles} for a in seeds}}
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
     if cfg.plots:
         from sfw_rl.plots import proxemics_chart, trajectory_plots

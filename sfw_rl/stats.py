@@ -73,3 +73,33 @@ def stratified_bootstrap_ci(
     means = np.stack(boots).mean(axis=0)
     low, high = np.quantile(means, [alpha / 2, 1 - alpha / 2])
     return float(np.mean(point)), float(low), float(high)
+
+
+# two-sided 95% quantiles of Student's t for 1..10 degrees of freedom (no scipy needed)
+_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228)
+
+
+def t_quantile_975(df: int) -> float:
+    """The 0.975 quantile of Student's t with ``df`` degrees of freedom (table to 10, then a series in 1/df
+    around the normal quantile, within 0.002 of the exact value)."""
+    if df < 1:
+        raise ValueError(f"t_quantile_975: df must be >= 1, got {df}")
+    if df <= len(_T975):
+        return _T975[df - 1]
+    z = 1.959964
+    return z + (z**3 + z) / (4 * df) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * df**2)
+
+
+def seed_interval(values: Sequence[float]) -> tuple[float, float, float]:
+    """Mean over seeds and its 95% Student-t interval, ``(mean, low, high)``: with 3 seeds a bootstrap has
+    only 10 distinct resamples, so the seed-level interval is the classical one (wide, as it should be).
+    NaNs are dropped; one value gives a zero-width interval; none gives NaNs."""
+    x = np.asarray(values, dtype=np.float64).reshape(-1)
+    x = x[~np.isnan(x)]
+    if x.size == 0:
+        return math.nan, math.nan, math.nan
+    m = float(x.mean())
+    if x.size == 1:
+        return m, m, m
+    half = t_quantile_975(x.size - 1) * float(x.std(ddof=1)) / math.sqrt(x.size)
+    return m, m - half, m + half

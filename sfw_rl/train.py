@@ -42,6 +42,10 @@ from sfw_rl.worlds.generator import ScenarioConfig, resolve_scenarios
 
 register()
 
+# the held-out evaluation's randomisation seed: the same for every training seed, so the runs of a seed
+# sweep are scored on exactly the same episodes
+EVAL_SEED = 1_000_003
+
 
 def make_env(parts: EnvParts, device: str = "cpu", threads: int = 0) -> SFWEnv:
     """Module-level env factory: picklable, so collector and ParallelEnv workers can call it."""
@@ -61,15 +65,17 @@ def train_parts(cfg: TrainConfig) -> EnvParts:
 
 
 def eval_parts(cfg: TrainConfig) -> list[tuple[EnvParts, torch.Tensor]]:
-    """Held-out evaluation env parts per world and the scenario index of each row (scenario x runs)."""
-    refs = ScenarioConfig(source="named", world=cfg.scenario.world, episodes=list(cfg.evaluation.episodes))
-    runs = cfg.evaluation.runs
+    """Held-out evaluation env parts per world and the scenario index of each row (scenario x runs): the
+    validation set (``evaluation.scenario``), or the named ``evaluation.episodes`` when listed."""
+    ev = cfg.evaluation
+    refs = ScenarioConfig(source="named", world=cfg.scenario.world, episodes=list(ev.episodes)) if ev.episodes \
+        else ev.scenario
     out = []
     for world, scenarios in resolve_scenarios(refs, cfg.sim.robot.radius):
-        env_cfg = replace(cfg.env, batch_size=len(scenarios) * runs)
+        env_cfg = replace(cfg.env, batch_size=len(scenarios) * ev.runs)
         parts = EnvParts(world=world, scenarios=scenarios, sim=replace(cfg.sim), planner=cfg.planner, env=env_cfg,
-                         reward=cfg.reward, weights=cfg.weights, seed=cfg.seed + 1_000_003)
-        out.append((parts, torch.arange(len(scenarios)).repeat_interleave(runs)))
+                         reward=cfg.reward, weights=cfg.weights, seed=EVAL_SEED)
+        out.append((parts, torch.arange(len(scenarios)).repeat_interleave(ev.runs)))
     return out
 
 

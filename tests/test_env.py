@@ -24,8 +24,27 @@ def make(batch=4, **env_kw):
 def test_check_env_specs_passes():
     env = make()
     check_env_specs(env)
-    assert env.observation_spec["observation"].shape == (4, OBS_SIZE) == (4, 59)
+    assert env.observation_spec["observation"].shape == (4, OBS_SIZE + 3) == (4, 62)  # + v, w, stalled time
+    paper = make(observe_motion=False)
+    check_env_specs(paper)
+    assert paper.observation_spec["observation"].shape == (4, OBS_SIZE) == (4, 59)
     assert torch.allclose(env.action_spec.space.low[0], torch.tensor([0.1, 0.1, 0.1, 0.5, 0.5]))
+
+
+def test_motion_features_follow_the_robot_and_count_the_stall():
+    # stall_speed 10 m/s: the robot always counts as still, so one agent step (5 planner cycles of 0.1 s)
+    # adds 0.5 s; stall_speed 0: it never does. v and w are the simulator's own
+    for stall_speed, want in ((10.0, 0.5), (0.0, 0.0)):
+        env = make(batch=2, stall_speed=stall_speed, stall_scale=4.0)
+        env.reset()
+        td = env.step(env.reset().set("action", torch.tensor([[1.0, 0.6, 0.8, 2.0, 2.0]] * 2)))["next"]
+        raw, norm = td["observation_raw"], td["observation"]
+        assert raw[:, 61].tolist() == pytest.approx([want, want], abs=1e-5)
+        assert norm[:, 61].tolist() == pytest.approx([want / 4.0 * 2 - 1] * 2, abs=1e-5)
+        vel = env.sim.state.vel
+        assert torch.allclose(raw[:, 59:61], vel)
+        assert torch.allclose(norm[:, 59], vel[:, 0] / 0.6) and torch.allclose(norm[:, 60], vel[:, 1] / 1.5)
+    assert float(vel[:, 0].abs().max()) > 0.05  # the robot did move: the second case is not vacuous
 
 
 def test_observation_layout_and_normalisation():
@@ -36,7 +55,9 @@ def test_observation_layout_and_normalisation():
     goal_dist = torch.linalg.vector_norm(st.goal - st.pose[:, :2], dim=-1)
     assert torch.allclose(raw[:, 1], goal_dist)
     assert torch.allclose(raw[:, 2:7], torch.tensor([1.0, 0.6, 0.8, 2.0, 2.0]).expand(2, 5))
-    assert (raw[:, -36:] <= 3.0 + 1e-6).all() and (raw[:, -36:] >= 0).all()
+    lidar = raw[:, 23:59]
+    assert (lidar <= 3.0 + 1e-6).all() and (lidar >= 0).all()
+    assert torch.equal(raw[:, 59:], torch.zeros(2, 3))  # at rest, not stalled yet
     assert norm.abs().max() <= 1.0 + 1e-5
     people = raw[:, 7:23].reshape(2, 4, 4)
     assert (people[..., 1] <= 5.0 + 1e-6).all()  # padded or seen within 5 m

@@ -22,7 +22,8 @@ def check_table_against_runs(out: Path) -> None:
     runs), computed here from the CSV; the average row is the mean of the episode cells."""
     runs = list(csv.DictReader(open(out / "runs.csv")))
     table = list(csv.DictReader(open(out / "table.csv")))
-    columns = {"Success %": None, "Time [s]": "time_to_goal", "PL [m]": "path_length", "v_avg [m/s]": "avg_speed",
+    columns = {"Success %": "success", "Collision %": "collision", "Time-out %": "timeout",
+               "Time [s]": "time_to_goal", "PL [m]": "path_length", "v_avg [m/s]": "avg_speed",
                "SW_step": "sw_step", "intimate %": "proxemics_intimate", "person coll.": "person_collisions",
                "min dist [m]": "min_dist_people"}
     success_only = {"Time [s]", "PL [m]", "v_avg [m/s]", "SW_step"}
@@ -33,8 +34,8 @@ def check_table_against_runs(out: Path) -> None:
         sel = [r for r in runs if r["episode"] == row["episode"] and r["method"] == row["method"]]
         assert int(row["runs"]) == len(sel) > 0
         for title, key in columns.items():
-            if key is None:
-                want = 100.0 * _mean([float(r["success"] == "True") for r in sel])
+            if title.endswith(" %") and key in ("success", "collision", "timeout"):
+                want = 100.0 * _mean([float(r[key] == "True") for r in sel])
             else:
                 want = _mean([float(r[key]) for r in sel if r["success"] == "True" or title not in success_only])
             got = float(row[title])

@@ -111,8 +111,9 @@ def test_average_row_is_the_mean_of_episode_cells_with_an_interval(report):
 def test_markdown_and_runs_csv(report):
     out, _, _ = report
     md = (out / "table.md").read_text()
-    assert "| crossing | sfw | 66.67 | 21.00 | 8.50 |" in md
-    assert "| crossing | dwa | 0.00 | - | - |" in md  # undefined success-only cells print as '-'
+    # success, collision (here every failure is one), time-out, then the success-only cells
+    assert "| crossing | sfw | 66.67 | 33.33 | 0.00 | 21.00 | 8.50 |" in md
+    assert "| crossing | dwa | 0.00 | 100.00 | 0.00 | - | - |" in md  # undefined success-only cells print as '-'
     assert "| **average** | **sfw** | 50.00 [" in md
     runs = list(csv.DictReader(open(out / "runs.csv")))
     assert len(runs) == len(RUNS)
@@ -214,3 +215,22 @@ def test_corrupt_or_missing_checkpoint_gives_one_line_error(tmp_path):
     torch.save({"something": 1}, tmp_path / "latest.pt")
     with pytest.raises(CheckpointError, match="not an sfw_rl checkpoint"):
         load_policy(tmp_path)
+
+
+def test_several_policies_get_a_row_over_seeds(tmp_path):
+    # the same runs with sfw / dwa renamed as two seeds of one policy: seed averages of success are
+    # (66.67 + 33.33) / 2 = 50 and (0 + 66.67) / 2 = 33.33; over seeds: mean 41.67, sd 11.785, t(1) = 12.706
+    res = _results()
+    res[0].methods = ["sfw_sac@0" if m == "sfw" else "sfw_sac@1" for m in res[0].methods]
+    cfg = SimpleNamespace(suite_name="hand", runs=3, n_boot=200, seed=0, plots=False, plot_episodes=None)
+    summary = write_report(cfg, res, tmp_path, elapsed=1.0)
+    m, lo, hi = summary["seeds"]["sfw_sac (2 seeds)"]["Success %"]
+    # half width 105.9: a rate's interval is cut at [0, 100]
+    assert m == pytest.approx(125 / 3) and lo == 0.0 and hi == 100.0
+    # path length (not a rate): seed averages 6.75 and 4.25, mean 5.5, half width 12.706 * 1.7678 / sqrt(2)
+    m, lo, hi = summary["seeds"]["sfw_sac (2 seeds)"]["PL [m]"]
+    half = 12.706 * math.sqrt((6.75 - 5.5) ** 2 + (4.25 - 5.5) ** 2) / math.sqrt(2)
+    assert m == pytest.approx(5.5) and lo == pytest.approx(5.5 - half) and hi == pytest.approx(5.5 + half)
+    table = {r["method"]: r for r in csv.DictReader(open(tmp_path / "table.csv")) if r["episode"] == "average"}
+    assert float(table["sfw_sac (2 seeds)"]["Success %"]) == pytest.approx(125 / 3)
+    assert "**sfw_sac (2 seeds)**: mean over seeds" in (tmp_path / "table.md").read_text()

@@ -14,7 +14,8 @@ from sfw_rl.envs.config import RewardConfig
 from sfw_rl.envs.reward import TERMS, reward_terms
 
 CFG = RewardConfig(c_d=3.0, c_h=0.7, c_v=1.3, c_o=1.7, c_p=2.9, c_s=0.45, collision=-123.0, goal_bonus=11.0,
-                   timeout_penalty=-37.0, proximity_cap=1.6, social_scale=4.0, social_cap=1.1)
+                   timeout_penalty=-37.0, proximity_cap=1.6, social_scale=4.0, social_cap=1.1,
+                   person_range=7.5)
 V_MAX = 0.6
 LIDAR_MAX = 3.0
 
@@ -40,7 +41,7 @@ def by_hand(r: dict, cfg: RewardConfig = CFG) -> dict[str, float]:
     x, y, yaw = r["pose"]
     phi = math.atan2(r["goal"][1] - y, r["goal"][0] - x) - yaw
     phi = math.atan2(math.sin(phi), math.cos(phi))
-    proximity = 0.0 if math.isinf(r["person"]) else min(1.0 / r["person"], cfg.proximity_cap)
+    proximity = 0.0 if r["person"] > cfg.person_range else min(1.0 / r["person"], cfg.proximity_cap)
     t = {
         "r_d": cfg.c_d * (r["prev"] - r["dist"]),
         "r_h": cfg.c_h * (1.0 - 2.0 * math.sqrt(abs(phi) / math.pi)),
@@ -121,3 +122,13 @@ def test_defaults_make_events_zero_and_collision_the_paper_value():
     t = run(RewardConfig(), [row(reached=True), row(timed_out=True), row(collided=True)])
     assert t["r_event"] == [0.0, 0.0, 0.0]
     assert t["reward"][2] == -400.0
+
+
+def test_only_people_within_the_person_range_count():
+    # person_range 7.5 (CFG): 7.4 m counts (1/7.4), 7.6 m and 9 m do not; the default range is 5 m
+    t = run(CFG, [row(person=7.4), row(person=7.6), row(person=9.0)])
+    assert t["r_p"] == pytest.approx([-2.9 / 7.4, 0.0, 0.0], abs=1e-6)
+    default = RewardConfig()
+    assert default.person_range == 5.0
+    t = run(default, [row(person=4.9), row(person=5.1)])
+    assert t["r_p"] == pytest.approx([-2.0 / 4.9, 0.0], abs=1e-6)

@@ -178,3 +178,15 @@ def test_float32_and_grad_inputs_are_computed_in_double() -> None:
     t = torch.tensor(as64, dtype=torch.float32, requires_grad=True)  # e.g. straight from a network's output
     assert bootstrap_ci(t, n_boot=300, seed=4) == bootstrap_ci(x32, n_boot=300, seed=4)
     assert stratified_bootstrap_ci([t], n_boot=300, seed=4) == stratified_bootstrap_ci([x32], n_boot=300, seed=4)
+
+
+def test_seed_interval_is_the_student_t_interval():
+    from sfw_rl.stats import seed_interval, t_quantile_975
+
+    # 3 seeds 70, 80, 90: mean 80, sd 10, half width 4.303 * 10 / sqrt(3) = 24.843
+    m, lo, hi = seed_interval([70.0, 80.0, 90.0])
+    assert m == 80.0 and lo == pytest.approx(80 - 24.8434, abs=1e-3) and hi == pytest.approx(80 + 24.8434, abs=1e-3)
+    assert seed_interval([0.5]) == (0.5, 0.5, 0.5)
+    assert all(math.isnan(v) for v in seed_interval([math.nan]))
+    assert t_quantile_975(2) == 4.303
+    assert t_quantile_975(20) == pytest.approx(2.086, abs=2e-3) and t_quantile_975(60) == pytest.approx(2.000, abs=2e-3)

@@ -1,6 +1,7 @@
-# Held-out deterministic evaluation during training: the listed episodes (empty: every scenario of the
-# training world), `runs` seeded runs each.
+# Held-out deterministic evaluation during training: the validation set (evaluation.scenario, from
+# conf/scenario/validation.yaml), or the listed named episodes when `episodes` is not empty; `runs` seeded
+# runs each.
 episodes: []
-runs: 2
+runs: 1
 every_frames: 20000
 baseline: true

@@ -18,13 +18,6 @@ agent:
   random_decay_frames: 100000
 collector: {frames_per_batch: 256, total_frames: 500000}
 evaluation:
-  episodes:
-    - {world: paper_train, scenario: ep01}
-    - {world: paper_train, scenario: ep02}
-    - {world: paper_train, scenario: ep03}
-    - {world: paper_train, scenario: ep04}
-    - {world: paper_train, scenario: ep05}
-    - {world: paper_train, scenario: ep06}
   runs: 3
   every_frames: 50000
 checkpoint_every_frames: 25000

@@ -46,6 +46,11 @@ class RewardConfig:
     timeout_penalty: float = 0.0
     local_goal_distance: float = 2.0  # the local goal lies this far ahead on the global path
     proximity_cap: float = 2.5  # r_p = min(1 / d_p, cap)
+    # the official code's two choices (defaults): only people within person_range count in r_p, and
+    # the social work of r_s leaves out the robot's obstacle force (that force is ~0.25 per step beside
+    # any wall, so with it r_s punishes corridors, not people). The SW metric always counts it.
+    person_range: float = 5.0  # r_p = 0 when the closest person is further (inf: any distance)
+    social_obstacle: bool = False  # True: r_s also counts the robot's obstacle force (this project before)
     social_scale: float = 1.0  # r_s = min(scale * social work, cap)
     social_cap: float = 1e9
 
@@ -59,10 +64,17 @@ class EnvConfig:
     people_observed: int = 4
     people_range: float = 5.0  # people further away are padded at this distance
     goal_distance_scale: float = 20.0  # normalises the goal distance for the networks
+    # append the robot's v, w and time stood still to the paper's 59 values (envs/observation.py says why)
+    observe_motion: bool = True
+    stall_speed: float = 0.05  # m/s: the robot counts as standing still below this speed
+    stall_scale: float = 10.0  # s: the stall time's normalisation saturates here (nav2's progress window)
 
     def validate(self, sim_dt: float, planner_rate_hz: float) -> None:
         if self.batch_size < 1:
             raise ValueError(f"env.batch_size: must be >= 1, got {self.batch_size}")
+        if self.stall_speed < 0 or self.stall_scale <= 0:
+            raise ValueError(f"env.stall_speed / env.stall_scale: must be >= 0 / > 0, got {self.stall_speed} / "
+                             f"{self.stall_scale}")
         if self.agent_period <= 0:
             raise ValueError(f"env.agent_period: must be > 0, got {self.agent_period}")
         plan_period = 1.0 / planner_rate_hz

@@ -20,11 +20,13 @@ def reward_terms(cfg: RewardConfig, prev_local_dist: Tensor, local_dist: Tensor,
                  timed_out: Tensor) -> dict[str, Tensor]:
     """Weighted reward terms [B] (already multiplied by their coefficients) and their sum ``reward``.
 
-    ``person_dist`` is the distance to the closest person (inf when nobody is around).
+    ``person_dist`` is the distance to the closest person (inf when nobody is around); only people within
+    ``cfg.person_range`` count in ``r_p``. ``social_work`` is the work the caller chose to score
+    (with or without the robot's obstacle force, ``cfg.social_obstacle``).
     """
     to_wp = local_goal - pose[:, :2]
     phi = wrap_angle(torch.atan2(to_wp[:, 1], to_wp[:, 0]) - pose[:, 2])
-    r_p = torch.where(torch.isfinite(person_dist), (1.0 / person_dist.clamp(min=1e-3)).clamp(max=cfg.proximity_cap),
+    r_p = torch.where(person_dist <= cfg.person_range, (1.0 / person_dist.clamp(min=1e-3)).clamp(max=cfg.proximity_cap),
                       torch.zeros_like(person_dist))
     terms = {
         "r_d": cfg.c_d * (prev_local_dist - local_dist),

@@ -28,6 +28,17 @@ class EpisodeBatch:
     goal: torch.Tensor  # [B,2]
     time_limit: torch.Tensor
     paths: list
+    people_radius: torch.Tensor | None = None  # [B,P]
+
+    def select(self, rows: torch.Tensor) -> EpisodeBatch:
+        """The episodes of ``rows`` [N] (indices), in that order."""
+        r = rows.to(self.success.device)
+        return EpisodeBatch(scenario=self.scenario[rows.to(self.scenario.device)], success=self.success[r],
+                            collision=self.collision[r], timeout=self.timeout[r],
+                            episode_return=self.episode_return[r], time=self.time[r],
+                            trace={k: v[:, r.to(v.device)] for k, v in self.trace.items()}, goal=self.goal[r],
+                            time_limit=self.time_limit[r], paths=[self.paths[i] for i in rows.tolist()],
+                            people_radius=None if self.people_radius is None else self.people_radius[r])
 
     @property
     def valid(self) -> torch.Tensor:
@@ -46,14 +57,17 @@ def constant_weights(weights: torch.Tensor) -> WeightPolicy:
     return policy
 
 
-def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_agent_steps: int | None = None
-                 ) -> EpisodeBatch:
-    """Reset every row to ``scenario`` [B] and step until all rows are done (no auto-reset)."""
+def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_agent_steps: int | None = None,
+                 draw: torch.Tensor | None = None) -> EpisodeBatch:
+    """Reset every row to ``scenario`` [B] and step until all rows are done (no auto-reset). Rows with the same
+    ``draw`` id [B] start from the same randomisation draw (paired comparisons: id = scenario x run)."""
     env.fixed_scenarios = scenario.to(env.device)
+    env.fixed_draws = None if draw is None else draw.to(env.device)
     try:
         td = env.reset()
     finally:
         env.fixed_scenarios = None
+        env.fixed_draws = None
     b = env.batch_size[0]
     st = env.sim.state
     goal, time_limit = st.goal.clone(), st.time_limit.clone()
@@ -82,4 +96,4 @@ def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_
     trace = {k: torch.stack([s[k] for s in env.trace]) for k in env.trace[0]} if env.trace else {}
     return EpisodeBatch(scenario=scenario.clone(), success=out["success"].bool(), collision=out["collision"].bool(),
                         timeout=out["timeout"].bool(), episode_return=out["return"], time=out["time"], trace=trace,
-                        goal=goal, time_limit=time_limit, paths=paths)
+                        goal=goal, time_limit=time_limit, paths=paths, people_radius=st.ped_radius.clone())

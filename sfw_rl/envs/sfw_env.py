@@ -26,7 +26,7 @@ from sfw_rl.sim.simulator import Simulator
 from sfw_rl.sim.world import Scenario, World
 
 from .config import EnvConfig, RewardConfig, WeightsConfig
-from .observation import normalise, observe
+from .observation import MotionScale, normalise, observation_size, observe
 from .reward import TERMS, reward_terms
 
 INFO_KEYS = (*TERMS, "social_work", "success", "collision", "timeout", "episode_time")
@@ -75,18 +75,23 @@ class SFWEnv(EnvBase):
         self.w_init = torch.tensor(parts.weights.initial, **f)
         self.prev_weights = self.w_init.expand(cfg.batch_size, 5).clone()
         self.ep_return = torch.zeros(cfg.batch_size, **f)
+        self.stalled = torch.zeros(cfg.batch_size, **f)  # seconds the robot has stood still (observe_motion)
+        robot = parts.sim.robot
+        self.motion_scale = MotionScale(robot.v_max, robot.w_max, cfg.stall_scale) if cfg.observe_motion else None
         self.clamp_actions = clamp_actions
         self.trace_enabled = trace or trace_candidates
         self.trace_candidates = trace_candidates
         self.trace: list[dict[str, torch.Tensor]] = []
         self.fixed_scenarios: torch.Tensor | None = None
+        self.fixed_draws: torch.Tensor | None = None  # paired randomisation ids for the next reset (Simulator.reset)
         self._make_specs()
 
     # ------------------------------------------------------------------ specs
 
     def _make_specs(self) -> None:
         b = self.batch_size
-        n_obs = 2 + 5 + 4 * self.parts.env.people_observed + self.sim.cfg.lidar.sectors
+        n_obs = observation_size(self.parts.env.people_observed, self.sim.cfg.lidar.sectors,
+                                 self.parts.env.observe_motion)
         self.obs_size = n_obs
         info = Composite({k: Unbounded(shape=(*b, 1), device=self.device) for k in INFO_KEYS}, shape=b,
                          device=self.device)
@@ -113,10 +118,11 @@ class SFWEnv(EnvBase):
     def _observation(self, ranges: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         st, cfg = self.sim.state, self.parts.env
         sectors = lidar.sectors(ranges, self.sim.cfg.lidar.sectors)
+        motion = torch.cat((st.vel[:, :2], self.stalled[:, None]), -1) if cfg.observe_motion else None
         raw = observe(st.pose, st.goal, self.prev_weights, st.ped_pos, st.ped_vel, st.ped_mask, sectors,
-                      cfg.people_observed, cfg.people_range)
+                      cfg.people_observed, cfg.people_range, motion)
         norm = normalise(raw, self.w_low, self.w_high, cfg.people_observed, cfg.people_range,
-                         self.sim.cfg.lidar.max_range, cfg.goal_distance_scale)
+                         self.sim.cfg.lidar.max_range, cfg.goal_distance_scale, self.motion_scale)
         return norm, raw
 
     def _empty_info(self) -> TensorDict:
@@ -130,13 +136,14 @@ class SFWEnv(EnvBase):
         if tensordict is not None and "_reset" in tensordict.keys():
             mask = tensordict.get("_reset").reshape(self.batch_size)
         all_rows = mask is None or bool(mask.all())
-        self.sim.reset(None if all_rows else mask, self.fixed_scenarios)
+        self.sim.reset(None if all_rows else mask, self.fixed_scenarios, self.fixed_draws)
         if all_rows:
             self.trace = []
         m = torch.ones(self.batch_size, dtype=torch.bool, device=self.device) if mask is None else mask
         self.recovery.reset(m, self.sim.state.pose[:, :2], self.sim.state.t)
         self.prev_weights = torch.where(m.unsqueeze(-1), self.w_init, self.prev_weights)
         self.ep_return = torch.where(m, torch.zeros_like(self.ep_return), self.ep_return)
+        self.stalled = torch.where(m, torch.zeros_like(self.stalled), self.stalled)
         obs, raw = self._observation(self.sim.scan())
         done = torch.zeros(*self.batch_size, 1, dtype=torch.bool, device=self.device)
         return TensorDict(
@@ -153,11 +160,16 @@ class SFWEnv(EnvBase):
         rcfg = self.parts.reward
         local_goal = sim.waypoint(rcfg.local_goal_distance)
         prev_dist = torch.linalg.vector_norm(local_goal - st.pose[:, :2], dim=-1)
-        work = torch.zeros(self.batch_size, device=self.device)
+        work = torch.zeros(self.batch_size, device=self.device)  # the SW metric's work
+        scored = torch.zeros(self.batch_size, device=self.device)  # the work r_s scores (reward.social_obstacle)
+        plan_period = 1.0 / self.parts.planner.rate_hz
         for _ in range(self.planner_steps):
             ranges = sim.scan()
-            step_work = sim.social_work(ranges, self.planner.sfm)
+            step_work, obstacle_share = sim.social_work_parts(ranges, self.planner.sfm)
             work = work + step_work
+            scored = scored + (step_work if rcfg.social_obstacle else (step_work - obstacle_share).clamp(min=0.0))
+            still = sim.state.vel[:, 0].abs() < self.parts.env.stall_speed
+            self.stalled = torch.where(still, self.stalled + plan_period, torch.zeros_like(self.stalled))
             hold, event = self.recovery_step(ranges)
             out = self._plan(perceive(sim, ranges, self.parts.planner), weights)
             cmd = torch.where(hold.unsqueeze(-1), torch.zeros_like(out.cmd), out.cmd)
@@ -170,6 +182,7 @@ class SFWEnv(EnvBase):
             for _ in range(self.sim_steps_per_plan):
                 sim.step(cmd)
         work = work / self.planner_steps
+        scored = scored / self.planner_steps
         ranges = sim.scan()
         st = sim.state
         dist = torch.linalg.vector_norm(local_goal - st.pose[:, :2], dim=-1)
@@ -177,7 +190,7 @@ class SFWEnv(EnvBase):
         person = torch.where(st.ped_mask, person, torch.full_like(person, float("inf"))).amin(-1) \
             if st.ped_mask.shape[1] else torch.full_like(dist, float("inf"))
         terms = reward_terms(rcfg, prev_dist, dist, st.pose, local_goal, st.vel[:, 0], self.sim.cfg.robot.v_max,
-                             ranges.amin(-1), self.sim.cfg.lidar.max_range, person, work, st.collided, st.reached,
+                             ranges.amin(-1), self.sim.cfg.lidar.max_range, person, scored, st.collided, st.reached,
                              st.timed_out)
         self.prev_weights = weights
         obs, raw = self._observation(ranges)

@@ -1,10 +1,11 @@
 """Export a checkpoint's deterministic SFW-SAC actor (normalisation included) to ONNX or TorchScript, with a
 JSON sidecar describing its input and output, and nav2 parameter fragments for the static baselines.
 
-The exported graph is: raw observation [B, 59] -> :func:`sfw_rl.envs.observation.normalise` (the env's own
-function, with the checkpoint's ranges) -> the actor's MLP -> ``loc`` -> the TanhNormal's deterministic
-action ``(high + low) / 2 + (high - low) / 2 * tanh(loc)``, which is what TorchRL's actor returns under
-``ExplorationType.DETERMINISTIC`` (the action evaluation uses).
+The exported graph is: raw observation [B, N] (59 values, 62 with the motion features) ->
+:func:`sfw_rl.envs.observation.normalise` (the env's own function, with the checkpoint's ranges) -> the
+actor's MLP -> ``loc`` -> the TanhNormal's deterministic action ``(high + low) / 2 + (high - low) / 2 *
+tanh(loc)``, which is what TorchRL's actor returns under ``ExplorationType.DETERMINISTIC`` (the action
+evaluation uses).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from torch import Tensor, nn
 from sfw_rl.checkpoint import CheckpointError, load_checkpoint
 from sfw_rl.constants import DWA_WEIGHTS, SFW_WEIGHTS, STATIC_BEST_WEIGHTS
 from sfw_rl.envs.config import WEIGHT_NAMES, EnvConfig, WeightsConfig
-from sfw_rl.envs.observation import normalise
+from sfw_rl.envs.observation import MotionScale, normalise, observation_size
 from sfw_rl.planner.config import PlannerConfig
 from sfw_rl.policy_io import load_policy
 from sfw_rl.sim.config import SimConfig
@@ -73,10 +74,11 @@ class ObservationSpec:
     goal_scale: float
     agent_period: float
     planner_rate_hz: float
+    motion: MotionScale | None = None  # the motion features' scales; None: the paper's 59 values
 
     @property
     def size(self) -> int:
-        return 2 + 5 + 4 * self.people + self.sectors
+        return observation_size(self.people, self.sectors, self.motion is not None)
 
     @classmethod
     def from_config(cls, cfg: dict) -> ObservationSpec:
@@ -100,7 +102,12 @@ class ObservationSpec:
                    lidar_range=float(get("sim", "lidar", "max_range", default=sim.lidar.max_range)),
                    goal_scale=float(get("env", "goal_distance_scale", default=env.goal_distance_scale)),
                    agent_period=float(get("env", "agent_period", default=env.agent_period)),
-                   planner_rate_hz=float(get("planner", "rate_hz", default=planner.rate_hz)))
+                   planner_rate_hz=float(get("planner", "rate_hz", default=planner.rate_hz)),
+                   # a config without the key predates the motion features: its actor reads 59 values
+                   motion=MotionScale(float(get("sim", "robot", "v_max", default=sim.robot.v_max)),
+                                      float(get("sim", "robot", "w_max", default=sim.robot.w_max)),
+                                      float(get("env", "stall_scale", default=env.stall_scale)))
+                   if get("env", "observe_motion", default=False) else None)
 
 
 def _loc_net(actor: nn.Module) -> nn.Module:
@@ -125,12 +132,13 @@ class DeterministicActor(nn.Module):
         self.people_range = spec.people_range
         self.lidar_range = spec.lidar_range
         self.goal_scale = spec.goal_scale
+        self.motion = spec.motion
         # TorchRL's SafeTanhTransform keeps tanh this far inside (-1, 1)
         self.eps = float(torch.finfo(torch.float32).resolution)
 
     def forward(self, observation: Tensor) -> Tensor:
         x = normalise(observation, self.low, self.high, self.people, self.people_range, self.lidar_range,
-                      self.goal_scale)
+                      self.goal_scale, self.motion)
         out = self.net(x)
         loc = out[0] if isinstance(out, tuple) else out[..., : self.low.shape[0]]
         t = torch.tanh(loc).clamp(-1.0 + self.eps, 1.0 - self.eps)
@@ -165,6 +173,14 @@ def observation_layout(spec: ObservationSpec) -> list[dict]:
         rows.append({"name": f"lidar_sector_{j}", "unit": "m",
                      "meaning": f"closest LiDAR range between {lo:g} and {lo + width:g} deg (robot frame, "
                                 f"counter-clockwise, 0 = ahead), saturated at {spec.lidar_range:g}"})
+    if spec.motion is not None:
+        rows += [
+            {"name": "robot_speed", "unit": "m/s", "meaning": "the robot's forward speed v (odometry)"},
+            {"name": "robot_turn_rate", "unit": "rad/s", "meaning": "the robot's turn rate w, counter-clockwise"},
+            {"name": "robot_stalled_time", "unit": "s",
+             "meaning": "time the robot has been slower than env.stall_speed, counted per planner cycle "
+                        "(0 while moving)"},
+        ]
     return [{"index": i} | r for i, r in enumerate(rows)]
 
 
@@ -183,7 +199,8 @@ def sidecar(spec: ObservationSpec, model_file: str, fmt: str, checkpoint: str, f
         "planner_rate_hz": spec.planner_rate_hz,
         "controller": {"name": CONTROLLER, "plugin": PLUGIN},
         "normalisation": {"people_range": spec.people_range, "lidar_range": spec.lidar_range,
-                          "goal_distance_scale": spec.goal_scale},
+                          "goal_distance_scale": spec.goal_scale,
+                          **({"motion": spec.motion._asdict()} if spec.motion is not None else {})},
         "source": {"checkpoint": checkpoint, "frames": frames},
     }
 
@@ -198,8 +215,12 @@ def random_observations(spec: ObservationSpec, n: int, seed: int = 0) -> Tensor:
     low, high = torch.tensor(spec.low), torch.tensor(spec.high)
     people = torch.stack((u(-math.pi, math.pi, spec.people), u(0.3, spec.people_range, spec.people),
                           u(0.0, 1.5, spec.people), u(-math.pi, math.pi, spec.people)), -1).reshape(n, -1)
-    return torch.cat((u(-math.pi, math.pi, 1), u(0.0, 1.5 * spec.goal_scale, 1), low + (high - low) * u(0, 1, 5),
-                      people, u(0.1, spec.lidar_range, spec.sectors)), -1)
+    parts = [u(-math.pi, math.pi, 1), u(0.0, 1.5 * spec.goal_scale, 1), low + (high - low) * u(0, 1, 5),
+             people, u(0.1, spec.lidar_range, spec.sectors)]
+    if spec.motion is not None:
+        m = spec.motion
+        parts += [u(0.0, m.v_max, 1), u(-m.w_max, m.w_max, 1), u(0.0, 1.5 * m.stall_scale, 1)]
+    return torch.cat(parts, -1)
 
 
 def nav2_params(weights: list[float], comment: str) -> str:
@@ -265,7 +286,7 @@ def torch_weights(actor: nn.Module, observations: Tensor, spec: ObservationSpec)
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
     norm = normalise(observations, torch.tensor(spec.low), torch.tensor(spec.high), spec.people, spec.people_range,
-                     spec.lidar_range, spec.goal_scale)
+                     spec.lidar_range, spec.goal_scale, spec.motion)
     with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
         td = actor(TensorDict({"observation": norm}, batch_size=[len(norm)]))
     return td.get("action")

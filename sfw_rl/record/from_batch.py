@@ -142,7 +142,8 @@ def episode_records(
         "episode_return": batch.episode_return, "episode_time": batch.time,
     }
     per_row = {k: v[sel].detach().cpu().double().numpy() for k, v in {**outcome, **(metrics or {})}.items()}
-    people_radius = env.sim.state.ped_radius[sel].detach().cpu().numpy()
+    radius = batch.people_radius if batch.people_radius is not None else env.sim.state.ped_radius
+    people_radius = radius[sel].detach().cpu().numpy()
     goal = batch.goal[sel].detach().cpu().numpy()
     time_limit = batch.time_limit[sel].detach().cpu().tolist()
     angles = env.sim.angles

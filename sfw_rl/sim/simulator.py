@@ -97,6 +97,7 @@ class Simulator:
                              obstacle_mode=self.cfg.people.obstacle_mode,
                              goal_radius=self.cfg.people.goal_radius)
         self.generator = torch.Generator(device=self.device)
+        self._draw_keys: Tensor | None = None  # set during a paired reset (reset(draw=...))
         self.generator.manual_seed(self.cfg.seed)
         self.angles = lidar.beam_angles(self.cfg.lidar.beams, self.device)
         self.state = self._empty_state()
@@ -122,7 +123,11 @@ class Simulator:
         )
 
     def _uniform(self, shape, lo: Tensor | float, hi: Tensor | float) -> Tensor:
-        u = torch.rand(shape, generator=self.generator, device=self.device)
+        keys = self._draw_keys
+        if keys is None:
+            u = torch.rand(shape, generator=self.generator, device=self.device)
+        else:  # one draw per key, shared by every row of that key
+            u = torch.rand((int(keys.max()) + 1, *shape[1:]), generator=self.generator, device=self.device)[keys]
         return lo + (hi - lo) * u
 
     def _keep_free(self, candidate: Tensor, nominal: Tensor, clearance: Tensor | float) -> Tensor:
@@ -131,9 +136,13 @@ class Simulator:
             self.wt.inside_bounds(candidate)
         return torch.where(ok.unsqueeze(-1), candidate, nominal)
 
-    def reset(self, mask: Tensor | None = None, scenario: Tensor | None = None) -> SimState:
+    def reset(self, mask: Tensor | None = None, scenario: Tensor | None = None, draw: Tensor | None = None
+              ) -> SimState:
         """Reset the rows where ``mask`` [B] is true (all rows if None) to scenarios ``scenario`` [B]
-        (bank indices; default: drawn uniformly), resampling the scenarios' randomisation ranges."""
+        (bank indices; default: drawn uniformly), resampling the scenarios' randomisation ranges.
+
+        ``draw`` [B] (ids >= 0) pairs rows: rows with the same id get the same randomisation draw, so an
+        evaluation can run several methods on exactly the same episodes (id = scenario x run)."""
         b = self.batch_size
         mask = torch.ones(b, dtype=torch.bool, device=self.device) if mask is None else mask.to(self.device)
         rows = mask.nonzero().squeeze(-1)
@@ -145,6 +154,16 @@ class Simulator:
         else:
             scenario = torch.as_tensor(scenario, device=self.device).long().expand(b)
             sc = scenario[rows]
+        if draw is not None:
+            keys = torch.as_tensor(draw, device=self.device).long().expand(b)[rows]
+            self._draw_keys = torch.unique(keys, return_inverse=True)[1]
+        try:
+            return self._reset_rows(rows, sc)
+        finally:
+            self._draw_keys = None
+
+    def _reset_rows(self, rows: Tensor, sc: Tensor) -> SimState:
+        n = rows.numel()
         bk = self.bank
         p, w = bk.num_people, bk.ped_waypoints.shape[2]
         radius = self.cfg.robot.radius
@@ -338,11 +357,17 @@ class Simulator:
     def social_work(self, ranges: Tensor, sfm: SFMParams | None = None) -> Tensor:
         """Social work [B] of the current step (robot social + obstacle force + forces on people),
         with the laser points within range as the robot's obstacle points."""
+        return self.social_work_parts(ranges, sfm)[0]
+
+    def social_work_parts(self, ranges: Tensor, sfm: SFMParams | None = None) -> tuple[Tensor, Tensor]:
+        """(social work [B], its robot-obstacle share [B]): the paper's metric counts the obstacle force,
+        the official code's reward does not, so the env needs both from one force evaluation."""
         st = self.state
         pts, mask = self.laser_points(ranges)
-        _, _, _, work = robot_interaction(st.pose[:, :2], self.robot_world_velocity(), self.cfg.robot.radius,
-                                          st.ped_pos, st.ped_vel, st.ped_mask, pts, mask, sfm or SFMParams())
-        return work
+        _, robot_obs, _, work = robot_interaction(st.pose[:, :2], self.robot_world_velocity(),
+                                                  self.cfg.robot.radius, st.ped_pos, st.ped_vel, st.ped_mask,
+                                                  pts, mask, sfm or SFMParams())
+        return work, torch.linalg.vector_norm(robot_obs, dim=-1)
 
     def waypoint(self, tolerance: float) -> Tensor:
         """Local waypoint [B,2] on the global path at ``tolerance`` ahead (does not move progress)."""
