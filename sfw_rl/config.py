@@ -29,7 +29,10 @@ class EvalConfig:
     runs: int = 2  # seeded runs per scenario (they differ by the scenario's randomisation)
     every_frames: int = 20_000
     max_agent_steps: int = 0  # cut evaluation episodes after this many agent steps (0: their time limit)
-    baseline: bool = True  # also evaluate the static SFW weights once, for comparison
+    baseline: bool = True  # also evaluate the static weights (weights.initial) once, for comparison
+    # evaluate the untrained policy too (frame 0 of the learning curve): with ranges centred on good
+    # weights it tells how much of the final score the starting point already had
+    at_start: bool = True
 
 
 @dataclass

@@ -299,6 +299,10 @@ class Trainer:
         baseline = self.baseline() if cfg.evaluation.baseline else {}
         if baseline:
             self.logger.log(baseline, self.frames)
+        if cfg.evaluation.at_start and self.frames == 0:
+            start_eval = self.evaluate()
+            self.logger.log(start_eval, 0)
+            self.history.append({"frames": 0, **start_eval})
         collector = make_collector(cfg, self.parts, self.policy, remaining)
         next_eval = (self.frames // cfg.evaluation.every_frames + 1) * cfg.evaluation.every_frames
         next_ckpt = (self.frames // cfg.checkpoint_every_frames + 1) * cfg.checkpoint_every_frames

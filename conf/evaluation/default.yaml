@@ -5,3 +5,4 @@ episodes: []
 runs: 1
 every_frames: 20000
 baseline: true
+at_start: true  # also evaluate the untrained policy (frame 0 of the learning curve)

@@ -1,0 +1,91 @@
+"""Learning curves of training runs: validation success against frames, one line per seed, with the static
+baseline each run measured on the same episodes.
+
+    python -m sfw_rl.curves outputs/sac_default/<run> [<run> ...] --out docs/img/learning_curve.png
+
+Reads each run's latest checkpoint (its ``history``, whatever logger the run used) and ``summary.json``
+(the baseline); a run without them is refused with its path.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from sfw_rl.checkpoint import CheckpointError, load_checkpoint  # noqa: E402
+
+
+def run_curve(run: Path, key: str = "eval/success") -> tuple[np.ndarray, np.ndarray, float | None]:
+    """(frames, values of ``key``, the run's baseline value or None) of one training run folder."""
+    folder = run / "checkpoints"
+    if not folder.is_dir():
+        raise CheckpointError(f"{run}: not a training run folder (no checkpoints/)")
+    history = json.loads(load_checkpoint(folder)["history"])
+    # the final evaluation can repeat the last in-loop one at the same frame count: keep one per frame count
+    points = sorted({h["frames"]: h[key] for h in history if key in h}.items())
+    if not points:
+        raise CheckpointError(f"{run}: its history has no {key!r} (no evaluation ran)")
+    frames, values = (np.array(v, dtype=float) for v in zip(*points, strict=True))
+    baseline = None
+    summary = run / "summary.json"
+    if summary.is_file():
+        baseline = json.loads(summary.read_text()).get(key.replace("eval/", "baseline_sfw/"))
+    return frames, values, baseline
+
+
+def plot_curves(runs: list[Path], out: Path, key: str = "eval/success", labels: list[str] | None = None) -> dict:
+    """Plot every run's curve (and the mean over runs when they share frames) to ``out``; returns the data."""
+    fig, ax = plt.subplots(figsize=(6.5, 3.6))
+    data = {}
+    for i, run in enumerate(runs):
+        frames, values, baseline = run_curve(run, key)
+        name = labels[i] if labels else run.parent.name + "/" + run.name
+        ax.plot(frames, 100 * values, marker="o", lw=1, alpha=0.7, label=name)
+        data[name] = {"frames": frames.tolist(), "values": values.tolist(), "baseline": baseline}
+    shared = [d["frames"] for d in data.values()]
+    if len(data) > 1 and all(f == shared[0] for f in shared):
+        mean = 100 * np.mean([d["values"] for d in data.values()], axis=0)
+        ax.plot(shared[0], mean, color="k", lw=2.5, label=f"mean of {len(data)}")
+    bases = [d["baseline"] for d in data.values() if d["baseline"] is not None]
+    if bases:
+        ax.axhline(100 * float(np.mean(bases)), color="tab:red", ls="--", label="static weights (baseline)")
+    ax.set_xlabel("frames (agent steps)")
+    ax.set_ylabel(f"{key.split('/')[-1]} % (validation)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return data
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m sfw_rl.curves", description=__doc__.split("\n\n")[0])
+    ap.add_argument("runs", nargs="+", type=Path, help="training run folders")
+    ap.add_argument("--out", type=Path, default=Path("learning_curve.png"))
+    ap.add_argument("--key", default="eval/success", help="evaluation key to plot (eval/success, eval/return)")
+    ap.add_argument("--labels", nargs="*", help="one legend label per run")
+    args = ap.parse_args(argv)
+    try:
+        data = plot_curves(args.runs, args.out, args.key, args.labels)
+    except CheckpointError as e:
+        print(f"curves: {e}", file=sys.stderr)
+        return 2
+    for name, d in data.items():
+        print(f"{name}: " + ", ".join(f"{int(f)}: {v:.3f}" for f, v in zip(d["frames"], d["values"], strict=True))
+              + (f" (baseline {d['baseline']:.3f})" if d["baseline"] is not None else ""))
+    print(f"plot: {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
