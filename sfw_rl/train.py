@@ -306,6 +306,8 @@ class Trainer:
         collector = make_collector(cfg, self.parts, self.policy, remaining)
         next_eval = (self.frames // cfg.evaluation.every_frames + 1) * cfg.evaluation.every_frames
         next_ckpt = (self.frames // cfg.checkpoint_every_frames + 1) * cfg.checkpoint_every_frames
+        every = cfg.logger.print_every_frames
+        next_print = (self.frames // every + 1) * every if every > 0 and not cfg.logger.progress else None
         bar = tqdm(total=cfg.collector.total_frames, initial=self.frames, disable=not cfg.logger.progress,
                    unit="frame", dynamic_ncols=True, file=sys.stdout)
         start, last_eval = time.perf_counter(), {}
@@ -342,6 +344,9 @@ class Trainer:
                 bar.update(batch.numel())
                 bar.set_postfix(fps=f"{fps:.0f}", success=f"{logs.get('train/success', 0):.2f}",
                                 eval=f"{last_eval.get('eval/success', float('nan')):.2f}")
+                if next_print is not None and self.frames >= next_print:
+                    print(status_line(self.frames, cfg.collector.total_frames, logs, last_eval), flush=True)
+                    next_print += every
                 if self.frames >= next_ckpt:
                     self.save()
                     next_ckpt += cfg.checkpoint_every_frames
@@ -366,6 +371,17 @@ class Trainer:
                    "logs": str(self.logger.path), "wall_s": time.perf_counter() - start, **baseline, **final}
         (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
         return summary
+
+
+def status_line(frames: int, total: int, logs: dict[str, float], last_eval: dict[str, float]) -> str:
+    """One plain progress line (for logs without a progress bar)."""
+    parts = [f"frames {frames}/{total}", f"{logs.get('train/fps', 0):.0f} frames/s",
+             f"updates {int(logs.get('train/updates', 0))}", f"elapsed {logs.get('train/elapsed_s', 0):.0f} s"]
+    if "train/success" in logs:
+        parts.append(f"train success {logs['train/success']:.2f}")
+    if "eval/success" in last_eval:
+        parts.append(f"last eval success {last_eval['eval/success']:.3f}")
+    return "train: " + " | ".join(parts)
 
 
 def discard_run_dir(run_dir: Path) -> None:

@@ -94,3 +94,13 @@ def test_collector_workers_spawn_even_after_torch_compile():
     torch.compile(lambda x: x * 2 + 1, dynamic=True)(torch.ones(3))
     use_spawn()
     assert mp.get_start_method() == "spawn"
+
+
+def test_status_line_without_a_progress_bar():
+    from sfw_rl.train import status_line
+
+    line = status_line(20224, 80000, {"train/fps": 95.2, "train/updates": 4800, "train/elapsed_s": 212.3,
+                                      "train/success": 0.62}, {"eval/success": 0.8125})
+    assert line == ("train: frames 20224/80000 | 95 frames/s | updates 4800 | elapsed 212 s | train success 0.62 | "
+                    "last eval success 0.812")
+    assert status_line(0, 10, {}, {}) == "train: frames 0/10 | 0 frames/s | updates 0 | elapsed 0 s"

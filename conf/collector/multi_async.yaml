@@ -1,5 +1,3 @@
-# Collection: multi_async
+# Collection with TorchRL's MultiAsyncCollector (`workers` processes, batches as they come).
+# frames_per_batch, total_frames and workers keep the defaults of sfw_rl/agent/config.py:CollectorConfig.
 kind: multi_async
-frames_per_batch: 256
-total_frames: 100000
-workers: 2

@@ -1,5 +1,3 @@
-# Collection: multi_sync
+# Collection with TorchRL's MultiSyncCollector (`workers` processes, batches gathered together).
+# frames_per_batch, total_frames and workers keep the defaults of sfw_rl/agent/config.py:CollectorConfig.
 kind: multi_sync
-frames_per_batch: 256
-total_frames: 100000
-workers: 2

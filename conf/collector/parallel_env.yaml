@@ -1,5 +1,3 @@
-# Collection: parallel_env
+# Collection with TorchRL's Collector over a ParallelEnv of `workers` env processes.
+# frames_per_batch, total_frames and workers keep the defaults of sfw_rl/agent/config.py:CollectorConfig.
 kind: parallel_env
-frames_per_batch: 256
-total_frames: 100000
-workers: 2

@@ -1,5 +1,3 @@
-# Collection: single
+# Collection with TorchRL's Collector over one batched env in this process.
+# frames_per_batch, total_frames and workers keep the defaults of sfw_rl/agent/config.py:CollectorConfig.
 kind: single
-frames_per_batch: 256
-total_frames: 100000
-workers: 2

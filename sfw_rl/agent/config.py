@@ -50,7 +50,7 @@ class SACConfig:
 
 @dataclass
 class CollectorConfig:
-    kind: str = "single"  # single | parallel_env | multi_sync | multi_async
+    kind: str = "multi_sync"  # single | parallel_env | multi_sync | multi_async (conf/train.yaml picks the group)
     frames_per_batch: int = 256
     total_frames: int = 100_000
     workers: int = 2  # for parallel_env / multi_* kinds
@@ -66,6 +66,8 @@ class CollectorConfig:
 class LoggerConfig:
     backend: str = "csv"  # csv | tensorboard | none
     progress: bool = True  # tqdm progress bar
+    # without the bar (logs under nohup, CI): one plain status line every this many frames (0 = none)
+    print_every_frames: int = 10_000
 
     def validate(self) -> None:
         if self.backend not in LOGGER_BACKENDS:

@@ -1,0 +1,62 @@
+"""Learning curves read from a run's checkpoint history, and the policy analysis' per-cycle features and
+bins, on hand-made data."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from sfw_rl.analysis import binned, cycle_features
+from sfw_rl.checkpoint import CheckpointError, save_checkpoint
+from sfw_rl.curves import main as curves_main
+from sfw_rl.curves import run_curve
+
+
+def _run(tmp_path, name, history, baseline=None):
+    run = tmp_path / name
+    save_checkpoint(run / "checkpoints", {"history": json.dumps(history)}, "", history[-1]["frames"])
+    if baseline is not None:
+        (run / "summary.json").write_text(json.dumps({"baseline_sfw/success": baseline}))
+    return run
+
+
+def test_curve_keeps_one_point_per_frame_count_and_the_baseline(tmp_path):
+    hist = [{"frames": 0, "eval/success": 0.5}, {"frames": 256, "train/reward": 1.0},
+            {"frames": 512, "eval/success": 0.6}, {"frames": 512, "eval/success": 0.7}]
+    frames, values, base = run_curve(_run(tmp_path, "a", hist, 0.55))
+    assert frames.tolist() == [0, 512] and values.tolist() == [0.5, 0.7] and base == 0.55
+    b = _run(tmp_path, "b", [{"frames": 0, "eval/success": 0.4}, {"frames": 512, "eval/success": 0.9}])
+    assert curves_main([str(tmp_path / "a"), str(b), "--out", str(tmp_path / "lc.png")]) == 0
+    assert (tmp_path / "lc.png").stat().st_size > 1000
+    with pytest.raises(CheckpointError, match="no checkpoints"):
+        run_curve(tmp_path / "nothing")
+    with pytest.raises(CheckpointError, match="no 'eval/success'"):
+        run_curve(_run(tmp_path, "c", [{"frames": 1, "train/reward": 0.0}]))
+
+
+def test_cycle_features_count_the_stall_and_the_closest_person():
+    # 1 row, 5 cycles of 0.1 s; v = 0.3, 0, 0, 0.3, 0 -> stalled 0, 0.1, 0.2, 0, 0.1 (stall speed 0.05)
+    t, b = 5, 1
+    vel = torch.tensor([0.3, 0.0, 0.0, 0.3, 0.0]).view(t, b, 1).expand(t, b, 2).clone()
+    pose = torch.zeros(t, b, 3)
+    people = torch.tensor([[3.0, 4.0], [1.0, 0.0]]).expand(t, b, 2, 2).clone()  # 5 m and 1 m away
+    mask = torch.tensor([True, True]).expand(t, b, 2).clone()
+    mask[2:, :, 1] = False  # the near one leaves from cycle 2: closest 1, 1, 5, 5, 5
+    weights = torch.arange(t * 5, dtype=torch.float32).view(t, b, 5)
+    active = torch.tensor([True, True, True, True, False]).view(t, b)
+    valid = torch.ones(t, b, dtype=torch.bool)
+    f = cycle_features({"vel": vel, "pose": pose, "people_pos": people, "people_mask": mask, "weights": weights,
+                        "active": active}, valid, 0.1, 0.05)
+    assert f["stalled"].tolist() == pytest.approx([0.0, 0.1, 0.2, 0.0])  # the inactive last cycle is left out
+    assert f["closest"].tolist() == pytest.approx([1.0, 1.0, 5.0, 5.0])
+    assert f["weights"].shape == (4, 5) and f["weights"][3, 0] == 15.0
+
+
+def test_bins_are_half_open_and_the_last_one_takes_the_rest():
+    w = np.array([[1.0] * 5, [3.0] * 5, [5.0] * 5, [7.0] * 5])
+    key = np.array([0.5, 1.0, 2.5, math.inf])
+    out = binned(w, key, (0.0, 1.0, 3.0, math.inf))
+    assert [(label, n) for label, n, _ in out] == [("0-1", 1), ("1-3", 2), (">= 3", 1)]
+    assert out[1][2].tolist() == [4.0] * 5 and out[2][2].tolist() == [7.0] * 5
