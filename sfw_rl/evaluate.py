@@ -150,12 +150,12 @@ def evaluate_world(cfg: EvaluateConfig, world: World, scenarios: list[Scenario],
     # oracle grid set), and the draws depend on the seed and the scenarios only, not on the methods listed
     draw = torch.tensor([si * cfg.runs + r for _, si, r, _ in rows])
     env.sim.generator.manual_seed(cfg.seed)
-    batch = run_episodes(env, act, scen_idx, draw=draw)
+    batch = run_episodes(env, act, scen_idx, draw=draw, progress=f"{world.name}: {len(rows)} episodes")
     metrics = episode_metrics(env, batch)
     keep = torch.arange(len(rows))
     if ORACLE in cfg.methods:  # the oracle's rows: the chosen grid set of each scenario
         grid = torch.tensor([k for *_, k in rows])
-        oracle = grid >= 0
+        oracle = torch.tensor([m == ORACLE for m, *_ in rows])
         chosen = oracle_choice(batch.success[oracle].cpu(), batch.time[oracle].cpu(), scen_idx[oracle],
                                grid[oracle], len(cfg.oracle_grid))
         mask = ~oracle

@@ -90,7 +90,7 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
     for ep in episodes:
         for me in methods:
             sel = [r for r in rows if r["episode"] == ep and r["method"] == me]
-            succ = torch.tensor([r["success"] for r in sel])
+            succ = torch.tensor([r["success"] for r in sel], dtype=torch.bool)
             entry = {"episode": ep, "method": me, "runs": len(sel)}
             for key, title, scale, so in COLUMNS:
                 vals = torch.tensor([float(r[key]) for r in sel])

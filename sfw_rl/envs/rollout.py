@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import torch
 from tensordict import TensorDictBase
 from torchrl.envs.utils import step_mdp
+from tqdm import tqdm
 
 from .sfw_env import SFWEnv
 
@@ -58,9 +59,10 @@ def constant_weights(weights: torch.Tensor) -> WeightPolicy:
 
 
 def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_agent_steps: int | None = None,
-                 draw: torch.Tensor | None = None) -> EpisodeBatch:
+                 draw: torch.Tensor | None = None, progress: str | None = None) -> EpisodeBatch:
     """Reset every row to ``scenario`` [B] and step until all rows are done (no auto-reset). Rows with the same
-    ``draw`` id [B] start from the same randomisation draw (paired comparisons: id = scenario x run)."""
+    ``draw`` id [B] start from the same randomisation draw (paired comparisons: id = scenario x run).
+    ``progress``: a label for a progress bar of finished episodes (None: no bar)."""
     env.fixed_scenarios = scenario.to(env.device)
     env.fixed_draws = None if draw is None else draw.to(env.device)
     try:
@@ -75,6 +77,7 @@ def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_
     limit = max_agent_steps or int(time_limit.max().item() / env.parts.env.agent_period) + 2
     finished = torch.zeros(b, dtype=torch.bool, device=env.device)
     out = {k: torch.zeros(b, device=env.device) for k in ("success", "collision", "timeout", "return", "time")}
+    bar = tqdm(total=b, desc=progress, unit="episode", disable=progress is None, dynamic_ncols=True, leave=False)
     for _ in range(limit):
         td.set("action", policy(td))
         td = env.step(td)
@@ -88,9 +91,11 @@ def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_
             out[k] = torch.where(newly, info.get(k).squeeze(-1), out[k])
         out["time"] = torch.where(newly, info.get("episode_time").squeeze(-1), out["time"])
         finished |= done
+        bar.update(int(newly.sum()))
         if bool(finished.all()):
             break
         td = step_mdp(td)
+    bar.close()
     if env.trace_enabled and env.trace:
         env._record_final()
     trace = {k: torch.stack([s[k] for s in env.trace]) for k in env.trace[0]} if env.trace else {}
