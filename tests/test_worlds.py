@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import torch
 import yaml
+from omegaconf import OmegaConf
 
 from sfw_rl.sim.config import PeopleConfig, SimConfig
 from sfw_rl.sim.geometry import crosses_segments
@@ -231,10 +232,15 @@ def test_generator_refuses_bad_ranges(worlds):
 
 def test_config_group_files():
     files = {p.stem: yaml.safe_load(p.read_text()) for p in CONF.glob("*.yaml")}
-    assert set(files) >= {"train", "paper", "default"}
+    assert set(files) >= {"train", "paper", "default", "validation"}
+    for name, data in files.items():  # a file that extends another of the group (as Hydra composes it)
+        if "defaults" in data:
+            (parent,) = data.pop("defaults")
+            files[name] = OmegaConf.to_container(OmegaConf.merge(files[parent], data))
     typed = {name: scenario_config(data) for name, data in files.items()}  # unknown keys would fail here
     assert typed["train"] == ScenarioConfig(), "train.yaml should spell out the schema's defaults"
     assert [(e.world, e.scenario) for e in typed["paper"].episodes] == list(PAPER_EPISODES)
+    assert typed["validation"] == replace(ScenarioConfig(), num_scenarios=64, seed=1, include_world_scenarios=False)
     groups = resolve_scenarios(typed["paper"])
     assert [(w.name, len(s)) for w, s in groups] == [("paper_train", 6), ("paper_test", 6)]
     (world, default), = resolve_scenarios(typed["default"])
