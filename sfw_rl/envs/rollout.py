@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -77,7 +78,9 @@ def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_
     limit = max_agent_steps or int(time_limit.max().item() / env.parts.env.agent_period) + 2
     finished = torch.zeros(b, dtype=torch.bool, device=env.device)
     out = {k: torch.zeros(b, device=env.device) for k in ("success", "collision", "timeout", "return", "time")}
-    bar = tqdm(total=b, desc=progress, unit="episode", disable=progress is None, dynamic_ncols=True, leave=False)
+    # in a log file (no terminal) one line every 30 s instead of a redraw per step
+    bar = tqdm(total=b, desc=progress, unit="episode", disable=progress is None, dynamic_ncols=True, leave=False,
+               mininterval=0.1 if sys.stderr.isatty() else 30.0)
     for _ in range(limit):
         td.set("action", policy(td))
         td = env.step(td)
