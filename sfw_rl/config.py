@@ -1,4 +1,5 @@
-"""Structured-config schemas of the two Hydra apps, registered with Hydra's ConfigStore.
+"""Structured-config schemas of the two Hydra apps (``TrainConfig``, ``EvaluateConfig``), registered with
+Hydra's ConfigStore.
 
 ``conf/train.yaml`` and ``conf/evaluate.yaml`` list ``train_schema`` / ``evaluate_schema`` first in their
 defaults, so every group is typed by the dataclasses below: an unknown key or a wrong type fails before
@@ -13,6 +14,8 @@ from dataclasses import dataclass, field
 from hydra.core.config_store import ConfigStore
 
 from sfw_rl.agent.config import CollectorConfig, LoggerConfig, SACConfig
+from sfw_rl.baselines import StallRuleConfig, default_oracle_grid
+from sfw_rl.constants import STATIC_BEST_WEIGHTS
 from sfw_rl.envs.config import EnvConfig, RewardConfig, WeightsConfig
 from sfw_rl.planner.config import PlannerConfig
 from sfw_rl.sim.config import SimConfig
@@ -20,7 +23,7 @@ from sfw_rl.worlds.generator import EpisodeRef, ScenarioConfig
 
 
 @dataclass
-class EvalConfig:
+class TrainingEvalConfig:
     """Deterministic (mean-action) evaluation on held-out scenarios during training: the validation set
     (``scenario``, conf/scenario/validation.yaml), or the named ``episodes`` when listed."""
 
@@ -86,12 +89,58 @@ class TrainConfig(TaskConfig):
     agent: SACConfig = field(default_factory=SACConfig)
     collector: CollectorConfig = field(default_factory=CollectorConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)
-    evaluation: EvalConfig = field(default_factory=EvalConfig)
+    evaluation: TrainingEvalConfig = field(default_factory=TrainingEvalConfig)
+
+
+METHODS = ("planner", "dwa", "sfw", "sfw_sac", "static_best", "stall_rule", "oracle_static")
+ORACLE = "oracle_static"
+
+
+@dataclass
+class EvaluateConfig(TaskConfig):
+    name: str = "evaluate"
+    seed: int = 0
+    device: str = "cpu"
+    threads: int = 1  # torch intra-op threads (see TrainConfig.threads); 0 = torch's default
+    methods: list[str] = field(default_factory=lambda: ["planner"])
+    checkpoint: str | None = None  # a training run folder or checkpoint file, for sfw_sac
+    # or several (one per training seed): sfw_sac runs each as sfw_sac@<i>, and the report adds their mean
+    # over seeds with a 95% interval
+    checkpoints: list[str] = field(default_factory=list)
+    runs: int = 1
+    static_best: list[float] = field(default_factory=lambda: list(STATIC_BEST_WEIGHTS))  # sfw_rl/constants.py
+    stall_rule: StallRuleConfig = field(default_factory=StallRuleConfig)  # sfw_rl/baselines.py
+    # the weight sets oracle_static picks from (sfw_rl/baselines.py)
+    oracle_grid: list[list[float]] = field(default_factory=default_oracle_grid)
+    n_boot: int = 1000
+    plots: bool = True
+    suite_name: str = "custom"  # set by the suite group (e.g. suite=paper)
+    plot_episodes: list[str] = field(default_factory=list)  # empty = the first four
+
+    def policy_paths(self) -> list[str]:
+        return ([self.checkpoint] if self.checkpoint else []) + list(self.checkpoints)
+
+    def validate(self) -> None:
+        unknown = [m for m in self.methods if m not in METHODS]
+        if unknown:
+            raise ValueError(f"methods: unknown method {unknown[0]!r} (known: {', '.join(METHODS)})")
+        if "sfw_sac" in self.methods and not self.policy_paths():
+            raise ValueError("checkpoint: method sfw_sac needs checkpoint=<training run folder or .pt file> "
+                             "(or checkpoints=[...])")
+        if self.runs < 1:
+            raise ValueError(f"runs: must be >= 1, got {self.runs}")
+        if len(self.static_best) != 5 or any(w < 0 for w in self.static_best):
+            raise ValueError(f"static_best: expected 5 weights >= 0, got {list(self.static_best)}")
+        self.stall_rule.validate()
+        if not self.oracle_grid or any(len(w) != 5 or min(w) < 0 for w in self.oracle_grid):
+            raise ValueError("oracle_grid: expected a non-empty list of weight sets, 5 weights >= 0 each")
+        self.validate_task()
 
 
 def register() -> None:
     cs = ConfigStore.instance()
     cs.store(name="train_schema", node=TrainConfig)
+    cs.store(name="evaluate_schema", node=EvaluateConfig)
 
 
 def validate_train(cfg: TrainConfig) -> None:

@@ -11,21 +11,20 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import hydra
 import torch
-from hydra.core.config_store import ConfigStore
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from sfw_rl.baselines import StallRule, StallRuleConfig, default_oracle_grid, oracle_choice
+from sfw_rl.baselines import StallRule, oracle_choice
 from sfw_rl.checkpoint import CheckpointError
-from sfw_rl.config import TaskConfig
-from sfw_rl.constants import DWA_WEIGHTS, SFW_WEIGHTS, STATIC_BEST_WEIGHTS
+from sfw_rl.config import METHODS, ORACLE, EvaluateConfig, register
+from sfw_rl.constants import DWA_WEIGHTS, SFW_WEIGHTS
 from sfw_rl.envs.config import WeightsConfig
 from sfw_rl.envs.rollout import EpisodeBatch, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
@@ -36,52 +35,8 @@ from sfw_rl.report import write_report
 from sfw_rl.sim.world import Scenario, World
 from sfw_rl.worlds.generator import resolve_scenarios
 
-METHODS = ("planner", "dwa", "sfw", "sfw_sac", "static_best", "stall_rule", "oracle_static")
-ORACLE = "oracle_static"
-
-
-@dataclass
-class EvaluateConfig(TaskConfig):
-    name: str = "evaluate"
-    seed: int = 0
-    device: str = "cpu"
-    threads: int = 1  # torch intra-op threads (see TrainConfig.threads); 0 = torch's default
-    methods: list[str] = field(default_factory=lambda: ["planner"])
-    checkpoint: str | None = None  # a training run folder or checkpoint file, for sfw_sac
-    # or several (one per training seed): sfw_sac runs each as sfw_sac@<i>, and the report adds their mean
-    # over seeds with a 95% interval
-    checkpoints: list[str] = field(default_factory=list)
-    runs: int = 1
-    static_best: list[float] = field(default_factory=lambda: list(STATIC_BEST_WEIGHTS))  # sfw_rl/constants.py
-    stall_rule: StallRuleConfig = field(default_factory=StallRuleConfig)  # sfw_rl/baselines.py
-    # the weight sets oracle_static picks from (sfw_rl/baselines.py)
-    oracle_grid: list[list[float]] = field(default_factory=default_oracle_grid)
-    n_boot: int = 1000
-    plots: bool = True
-    suite_name: str = "custom"  # set by the suite group (e.g. suite=paper)
-    plot_episodes: list[str] = field(default_factory=list)  # empty = the first four
-
-    def policy_paths(self) -> list[str]:
-        return ([self.checkpoint] if self.checkpoint else []) + list(self.checkpoints)
-
-    def validate(self) -> None:
-        unknown = [m for m in self.methods if m not in METHODS]
-        if unknown:
-            raise ValueError(f"methods: unknown method {unknown[0]!r} (known: {', '.join(METHODS)})")
-        if "sfw_sac" in self.methods and not self.policy_paths():
-            raise ValueError("checkpoint: method sfw_sac needs checkpoint=<training run folder or .pt file> "
-                             "(or checkpoints=[...])")
-        if self.runs < 1:
-            raise ValueError(f"runs: must be >= 1, got {self.runs}")
-        if len(self.static_best) != 5 or any(w < 0 for w in self.static_best):
-            raise ValueError(f"static_best: expected 5 weights >= 0, got {list(self.static_best)}")
-        self.stall_rule.validate()
-        if not self.oracle_grid or any(len(w) != 5 or min(w) < 0 for w in self.oracle_grid):
-            raise ValueError("oracle_grid: expected a non-empty list of weight sets, 5 weights >= 0 each")
-        self.validate_task()
-
-
-ConfigStore.instance().store(name="evaluate_schema", node=EvaluateConfig)
+register()
+__all__ = ["METHODS", "EvaluateConfig", "evaluate_world", "main_impl"]  # the schema lives in config.py
 
 
 def method_weights(cfg: EvaluateConfig, method: str, grid_index: int = -1) -> torch.Tensor | None:
