@@ -51,3 +51,16 @@ def test_several_checkpoints_beside_the_oracle_keep_their_own_rows():
     a = [(r["episode"], r["run"], r["success"], r["path_length"]) for r in runs if r["method"] == "sfw_sac@0"]
     b = [(r["episode"], r["run"], r["success"], r["path_length"]) for r in runs if r["method"] == "sfw_sac@1"]
     assert a == b
+
+
+def test_shipped_policy_exports_with_its_motion_features(tmp_path):
+    import json
+
+    from sfw_rl.export.exporter import ExportConfig, export
+
+    out = export(ExportConfig(checkpoint=str(MODEL), format="torchscript", check=200), tmp_path)
+    assert out["max_abs_diff"] < 1e-5
+    meta = json.loads((tmp_path / "policy.json").read_text())
+    assert meta["input"]["shape"] == [-1, 62]
+    assert [o["name"] for o in meta["observation"][-3:]] == ["robot_speed", "robot_turn_rate", "robot_stalled_time"]
+    assert meta["normalisation"]["motion"] == {"v_max": 0.6, "w_max": 1.5, "stall_scale": 10.0}
