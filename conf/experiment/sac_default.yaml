@@ -2,7 +2,7 @@
 # The default experiment (`make train`): SFW-SAC on generated scenarios of the paper's training world,
 # evaluated during training on the 64-scenario validation set (never on the test episodes) against the
 # best static weights, with the action ranges centred on those weights (conf/weights/centred.yaml).
-# About 25 min on 2 cores (README "Training"): two async collector workers beside the learner, compiled
+# About 13 min on 2 cores (README "Training"): two async collector workers beside the learner, compiled
 # planner rollout.
 defaults:
   - override /scenario: train
