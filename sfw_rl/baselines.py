@@ -39,7 +39,7 @@ class StallRuleConfig:
 class StallRule:
     """The stall rule over ``B`` rows, reading the env's own stall clock (``SFWEnv.stalled``)."""
 
-    def __init__(self, cfg: StallRuleConfig, env, rows: torch.Tensor | None = None):
+    def __init__(self, cfg: StallRuleConfig, env):
         self.cfg = cfg
         self.env = env
         b = env.batch_size[0]

@@ -36,10 +36,10 @@ def test_curve_keeps_one_point_per_frame_count_and_the_baseline(tmp_path):
         run_curve(_run(tmp_path, "c", [{"frames": 1, "train/reward": 0.0}]))
 
 
-def test_cycle_features_count_the_stall_and_the_closest_person():
-    # 1 row, 5 cycles of 0.1 s; v = 0.3, 0, 0, 0.3, 0 -> stalled 0, 0.1, 0.2, 0, 0.1 (stall speed 0.05)
+def test_cycle_features_take_the_env_stall_clock_and_the_closest_person():
+    # 1 row, 5 cycles; the env's stall clock 0, 0.1, 0.2, 0, 0.1 (test_env checks how the env counts it)
     t, b = 5, 1
-    vel = torch.tensor([0.3, 0.0, 0.0, 0.3, 0.0]).view(t, b, 1).expand(t, b, 2).clone()
+    stalled = torch.tensor([0.0, 0.1, 0.2, 0.0, 0.1]).view(t, b)
     pose = torch.zeros(t, b, 3)
     people = torch.tensor([[3.0, 4.0], [1.0, 0.0]]).expand(t, b, 2, 2).clone()  # 5 m and 1 m away
     mask = torch.tensor([True, True]).expand(t, b, 2).clone()
@@ -47,8 +47,8 @@ def test_cycle_features_count_the_stall_and_the_closest_person():
     weights = torch.arange(t * 5, dtype=torch.float32).view(t, b, 5)
     active = torch.tensor([True, True, True, True, False]).view(t, b)
     valid = torch.ones(t, b, dtype=torch.bool)
-    f = cycle_features({"vel": vel, "pose": pose, "people_pos": people, "people_mask": mask, "weights": weights,
-                        "active": active}, valid, 0.1, 0.05)
+    f = cycle_features({"stalled": stalled, "pose": pose, "people_pos": people, "people_mask": mask,
+                        "weights": weights, "active": active}, valid)
     assert f["stalled"].tolist() == pytest.approx([0.0, 0.1, 0.2, 0.0])  # the inactive last cycle is left out
     assert f["closest"].tolist() == pytest.approx([1.0, 1.0, 5.0, 5.0])
     assert f["weights"].shape == (4, 5) and f["weights"][3, 0] == 15.0

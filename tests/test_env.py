@@ -47,6 +47,17 @@ def test_motion_features_follow_the_robot_and_count_the_stall():
     assert float(vel[:, 0].abs().max()) > 0.05  # the robot did move: the second case is not vacuous
 
 
+def test_the_trace_keeps_the_stall_clock_of_every_planner_cycle():
+    # still from the start (stall_speed 10 m/s): 0.1 s more at each of the 5 cycles of an agent step, counted
+    # before the cycle is recorded; never still (stall_speed 0): 0
+    for stall_speed, want in ((10.0, [0.1, 0.2, 0.3, 0.4, 0.5]), (0.0, [0.0] * 5)):
+        parts = EnvParts(world=load_world("default"), env=EnvConfig(batch_size=2, stall_speed=stall_speed))
+        env = SFWEnv(parts, trace=True)
+        env.step(env.reset().set("action", torch.tensor([[1.0, 0.6, 0.8, 2.0, 2.0]] * 2)))
+        got = torch.stack([snap["stalled"] for snap in env.trace])  # [5 cycles, 2 rows]
+        assert got[:, 0].tolist() == pytest.approx(want, abs=1e-5) and torch.equal(got[:, 0], got[:, 1])
+
+
 def test_observation_layout_and_normalisation():
     env = make(batch=2)
     td = env.reset()

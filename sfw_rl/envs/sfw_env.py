@@ -262,6 +262,7 @@ class SFWEnv(EnvBase):
             "people_pos": st.ped_pos.clone(), "people_vel": st.ped_vel.clone(), "people_mask": st.ped_mask.clone(),
             "weights": weights.clone(), "costs": costs.clone(), "social_work": work.clone(),
             "lidar": ranges.clone(), "active": ~st.done, "collided_wall": st.collided_wall.clone(),
+            "stalled": self.stalled.clone(),
         })
 
     def _record_final(self) -> None:

@@ -97,7 +97,6 @@ class Simulator:
                              obstacle_mode=self.cfg.people.obstacle_mode,
                              goal_radius=self.cfg.people.goal_radius)
         self.generator = torch.Generator(device=self.device)
-        self._draw_keys: Tensor | None = None  # set during a paired reset (reset(draw=...))
         self.generator.manual_seed(self.cfg.seed)
         self.angles = lidar.beam_angles(self.cfg.lidar.beams, self.device)
         self.state = self._empty_state()
@@ -122,8 +121,8 @@ class Simulator:
             path_progress=zl(b), collided_wall=zb(b), collided_person=zb(b), reached=zb(b), timed_out=zb(b),
         )
 
-    def _uniform(self, shape, lo: Tensor | float, hi: Tensor | float) -> Tensor:
-        keys = self._draw_keys
+    def _uniform(self, keys: Tensor | None, shape, lo: Tensor | float, hi: Tensor | float) -> Tensor:
+        """U(lo, hi) of ``shape`` [n, ...]; with ``keys`` [n] (ids 0..K-1) rows of one key share their draw."""
         if keys is None:
             u = torch.rand(shape, generator=self.generator, device=self.device)
         else:  # one draw per key, shared by every row of that key
@@ -154,15 +153,13 @@ class Simulator:
         else:
             scenario = torch.as_tensor(scenario, device=self.device).long().expand(b)
             sc = scenario[rows]
+        keys = None
         if draw is not None:
-            keys = torch.as_tensor(draw, device=self.device).long().expand(b)[rows]
-            self._draw_keys = torch.unique(keys, return_inverse=True)[1]
-        try:
-            return self._reset_rows(rows, sc)
-        finally:
-            self._draw_keys = None
+            ids = torch.as_tensor(draw, device=self.device).long().expand(b)[rows]
+            keys = torch.unique(ids, return_inverse=True)[1]  # ids -> 0..K-1
+        return self._reset_rows(rows, sc, keys)
 
-    def _reset_rows(self, rows: Tensor, sc: Tensor) -> SimState:
+    def _reset_rows(self, rows: Tensor, sc: Tensor, keys: Tensor | None) -> SimState:
         n = rows.numel()
         bk = self.bank
         p, w = bk.num_people, bk.ped_waypoints.shape[2]
@@ -170,23 +167,23 @@ class Simulator:
 
         nominal_start = bk.start[sc]
         j = bk.start_jitter[sc].unsqueeze(-1)
-        start_xy = self._keep_free(nominal_start[:, :2] + self._uniform((n, 2), -j, j), nominal_start[:, :2],
+        start_xy = self._keep_free(nominal_start[:, :2] + self._uniform(keys, (n, 2), -j, j), nominal_start[:, :2],
                                    radius + 0.05)
         yj = bk.start_yaw_jitter[sc]
-        yaw = wrap_angle(nominal_start[:, 2] + self._uniform((n,), -yj, yj))
+        yaw = wrap_angle(nominal_start[:, 2] + self._uniform(keys, (n,), -yj, yj))
         gj = bk.goal_jitter[sc].unsqueeze(-1)
-        goal = self._keep_free(bk.goal[sc] + self._uniform((n, 2), -gj, gj), bk.goal[sc], radius + 0.05)
+        goal = self._keep_free(bk.goal[sc] + self._uniform(keys, (n, 2), -gj, gj), bk.goal[sc], radius + 0.05)
 
         pj = bk.ped_jitter[sc].view(n, 1, 1)
         # a jittered person point keeps the clearance walls hold walkers at, or falls back to nominal
         ped_clear = 0.6
-        ped_start = self._keep_free(bk.ped_start[sc] + self._uniform((n, p, 2), -pj, pj), bk.ped_start[sc],
+        ped_start = self._keep_free(bk.ped_start[sc] + self._uniform(keys, (n, p, 2), -pj, pj), bk.ped_start[sc],
                                     ped_clear)
         pj4 = pj.unsqueeze(-1)
-        wps = self._keep_free(bk.ped_waypoints[sc] + self._uniform((n, p, w, 2), -pj4, pj4),
+        wps = self._keep_free(bk.ped_waypoints[sc] + self._uniform(keys, (n, p, w, 2), -pj4, pj4),
                               bk.ped_waypoints[sc], ped_clear)
-        scale = self._uniform((n, p), bk.speed_lo[sc].unsqueeze(-1), bk.speed_hi[sc].unsqueeze(-1))
-        delay = bk.ped_delay[sc] + self._uniform((n, p), 0.0, bk.delay_jitter[sc].unsqueeze(-1))
+        scale = self._uniform(keys, (n, p), bk.speed_lo[sc].unsqueeze(-1), bk.speed_hi[sc].unsqueeze(-1))
+        delay = bk.ped_delay[sc] + self._uniform(keys, (n, p), 0.0, bk.delay_jitter[sc].unsqueeze(-1))
 
         paths = [self.planner.plan(s, g) for s, g in zip(start_xy.cpu().double().numpy(),
                                                           goal.cpu().double().numpy(), strict=True)]
