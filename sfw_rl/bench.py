@@ -145,7 +145,7 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
     from torchrl.modules import MLP, ValueOperator
     from torchrl.objectives import SACLoss, SoftUpdate
 
-    from sfw_rl.agent.config import SACConfig
+    from sfw_rl.agent.config import AgentConfig
     from sfw_rl.agent.replay import MemmapReplay
     from sfw_rl.agent.sac import SAC, Learner, make_actor
 
@@ -160,7 +160,7 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
     with tempfile.TemporaryDirectory() as tmp:
         for impl in impls:
             for bs in batch_sizes:
-                cfg = SACConfig(batch_size=bs, compile=impl == "compile")
+                cfg = AgentConfig(batch_size=bs, compile=impl == "compile")
                 if impl == "sacloss":
                     actor = make_actor(59, spec, cfg).to(device)
                     qnet = MLP(in_features=64, out_features=1, num_cells=list(cfg.hidden), activation_class=nn.ReLU)

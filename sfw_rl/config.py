@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 from hydra.core.config_store import ConfigStore
 
-from sfw_rl.agent.config import CollectorConfig, LoggerConfig, SACConfig
+from sfw_rl.agent.config import AgentConfig, CollectorConfig, LoggerConfig
 from sfw_rl.baselines import StallRuleConfig, default_oracle_grid
 from sfw_rl.constants import STATIC_BEST_WEIGHTS
 from sfw_rl.envs.config import EnvConfig, RewardConfig, WeightsConfig
@@ -86,7 +86,7 @@ class TrainConfig(TaskConfig):
     # evaluation logs), ties broken by the second; "" = no best.pt
     best_metric: str = "eval/success"
     best_tie_break: str = "eval/return"
-    agent: SACConfig = field(default_factory=SACConfig)
+    agent: AgentConfig = field(default_factory=AgentConfig)
     collector: CollectorConfig = field(default_factory=CollectorConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)
     evaluation: TrainingEvalConfig = field(default_factory=TrainingEvalConfig)
@@ -148,6 +148,9 @@ def validate_train(cfg: TrainConfig) -> None:
     cfg.validate_task()
     cfg.agent.validate()
     cfg.collector.validate()
+    if not cfg.agent.off_policy and cfg.collector.kind == "multi_async":
+        raise ValueError(f"collector.kind: {cfg.agent.algorithm} learns on-policy and needs batches of its latest "
+                         "policy (single, parallel_env or multi_sync), not multi_async")
     cfg.logger.validate()
     if cfg.checkpoint_every_frames <= 0:
         raise ValueError(f"checkpoint_every_frames: must be > 0, got {cfg.checkpoint_every_frames}")

@@ -1,4 +1,4 @@
-"""Load a trained SFW-SAC actor from a checkpoint for evaluation (no training state needed)."""
+"""Load a trained actor (sac, td3 or ppo) from a checkpoint for evaluation (no training state needed)."""
 
 from __future__ import annotations
 
@@ -6,11 +6,11 @@ from pathlib import Path
 
 import torch
 import yaml
+from tensordict.nn import TensorDictModuleBase
 from torchrl.data import Bounded
-from torchrl.modules import ProbabilisticActor
 
-from sfw_rl.agent.config import SACConfig
-from sfw_rl.agent.sac import make_actor
+from sfw_rl.agent.algorithms import make_policy_actor
+from sfw_rl.agent.config import ALGORITHMS, AgentConfig
 from sfw_rl.checkpoint import CheckpointError, load_checkpoint
 from sfw_rl.envs.observation import observation_size
 
@@ -20,12 +20,12 @@ OBSERVATION_ENV_KEYS = ("people_observed", "people_range", "goal_distance_scale"
                         "stall_scale", "agent_period")
 
 
-def load_policy(path: str | Path, device: str = "cpu") -> ProbabilisticActor:
+def load_policy(path: str | Path, device: str = "cpu") -> TensorDictModuleBase:
     """The actor of a checkpoint (a run folder, its ``checkpoints/`` folder or a ``.pt`` file)."""
     return load_policy_and_config(path, device)[0]
 
 
-def load_policy_and_config(path: str | Path, device: str = "cpu") -> tuple[ProbabilisticActor, dict]:
+def load_policy_and_config(path: str | Path, device: str = "cpu") -> tuple[TensorDictModuleBase, dict]:
     """The actor of a checkpoint and the training config it was saved with (a plain dict)."""
     p = Path(path)
     if p.is_dir() and (p / "checkpoints").is_dir():
@@ -40,9 +40,13 @@ def load_policy_and_config(path: str | Path, device: str = "cpu") -> tuple[Proba
                                     bool(cfg["env"].get("observe_motion", False)))
         spec = Bounded(low=torch.tensor(low, device=device), high=torch.tensor(high, device=device), shape=(5,),
                        device=device)
-        actor = make_actor(obs_size, spec, SACConfig(hidden=hidden)).to(device)
+        # a config without agent.algorithm predates td3 / ppo: sac
+        algorithm = str(cfg["agent"].get("algorithm", "sac"))
+        if algorithm not in ALGORITHMS:
+            raise KeyError(f"agent.algorithm {algorithm!r} is none of {', '.join(ALGORITHMS)}")
+        actor = make_policy_actor(AgentConfig(algorithm=algorithm, hidden=hidden), obs_size, spec).to(device)
         actor.load_state_dict(state["actor"])
     except (KeyError, TypeError, RuntimeError, yaml.YAMLError) as e:
-        raise CheckpointError(f"{state.get('_path', p)}: checkpoint does not match the SFW-SAC actor "
+        raise CheckpointError(f"{state.get('_path', p)}: checkpoint does not match the actor its config names "
                               f"({type(e).__name__}: {str(e).splitlines()[0][:120]})") from None
     return actor.eval(), cfg

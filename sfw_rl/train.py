@@ -1,12 +1,13 @@
-"""Train the SFW-SAC agent: ``python -m sfw_rl.train +experiment=sac_default``.
+"""Train an agent that sets the SFW planner's weights: ``python -m sfw_rl.train +experiment=sac_default``.
 
-A batched ``SFWEnv`` in a TorchRL ``Collector`` (or a multi-process one), optional n-step returns
-(TorchRL ``MultiStep``), a memory-mapped replay buffer persisted incrementally (``agent/replay.py``) and
-the tensor-only SAC update of ``agent/sac.py`` (twin critic as one ensemble, per-network gradient
-clipping, optionally compiled). The loop follows TorchRL's own SAC example: collect a batch, extend the
-buffer, do ``updates_per_batch`` gradient steps, evaluate the mean policy on held-out scenarios every
-``evaluation.every_frames`` frames (keeping ``best.pt`` by that evaluation), checkpoint.
-"""
+A batched ``SFWEnv`` in a TorchRL ``Collector`` (or a multi-process one) and the algorithm of
+``agent.algorithm`` (``agent/algorithms.py``): SAC (default; the tensor-only update of ``agent/sac.py``,
+twin critic as one ensemble, per-network gradient clipping, optionally compiled), TD3 (TorchRL ``TD3Loss``)
+or PPO (TorchRL ``ClipPPOLoss`` + ``GAE``). Off-policy algorithms learn from a memory-mapped replay buffer
+persisted incrementally (``agent/replay.py``) with optional n-step returns (TorchRL ``MultiStep``). The loop
+follows TorchRL's own examples: collect a batch, learn from it (extend the buffer and do
+``updates_per_batch`` gradient steps, or PPO's epochs over the batch), evaluate the mean policy on held-out
+scenarios every ``evaluation.every_frames`` frames (keeping ``best.pt`` by that evaluation), checkpoint."""
 
 from __future__ import annotations
 
@@ -31,8 +32,8 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.weight_update import SharedMemWeightSyncScheme
 from tqdm import tqdm
 
+from sfw_rl.agent.algorithms import make_algorithm
 from sfw_rl.agent.replay import MemmapReplay, ReplayBufferError
-from sfw_rl.agent.sac import LOSS_NAMES, SAC, DecayingRandomPolicy, Learner, make_actor
 from sfw_rl.checkpoint import BEST, CheckpointError, load_checkpoint, save_checkpoint
 from sfw_rl.config import TrainConfig, register, validate_train
 from sfw_rl.envs.rollout import constant_weights, run_episodes
@@ -167,16 +168,15 @@ class Trainer:
         self.obs_size = probe.obs_size
         self.action_spec = probe.action_spec
         del probe
-        self.actor = make_actor(self.obs_size, self.action_spec, cfg.agent)
-        self.sac = SAC(self.actor, self.obs_size, self.action_spec.shape[-1], cfg.agent).to(cfg.device)
-        self.learner = Learner(self.sac, cfg.agent, cfg.device)
-        low, high = self.action_spec.space.low[0], self.action_spec.space.high[0]
-        self.explore = DecayingRandomPolicy(self.actor, low, high, cfg.agent)
-        self.policy = self.explore
+        self.algo = make_algorithm(cfg.agent, self.obs_size, self.action_spec, cfg.device)
+        self.actor = self.algo.actor
+        self.policy = self.algo.policy
         self.multistep = MultiStep(cfg.agent.gamma, cfg.agent.n_steps) if cfg.agent.n_steps > 1 else None
-        # undo rows: what the run can write between two checkpoints (one interval plus one batch)
+        # off-policy algorithms only; undo rows: what the run can write between two checkpoints (one interval
+        # plus one batch)
         self.buffer = MemmapReplay(cfg.agent.buffer_size, run_dir / "checkpoints" / "buffer",
-                                   undo_rows=cfg.checkpoint_every_frames + cfg.collector.frames_per_batch)
+                                   undo_rows=cfg.checkpoint_every_frames + cfg.collector.frames_per_batch) \
+            if self.algo.off_policy else None
         self.frames = 0
         self.updates = 0
         self.best: list[float] | None = None  # (metric, tie-break) of best.pt
@@ -190,10 +190,31 @@ class Trainer:
         return to_transitions(batch, self.cfg.agent.gamma, self.multistep)
 
     def update(self) -> torch.Tensor:
-        """One SAC update on a sampled batch; the detached losses (:data:`LOSS_NAMES`)."""
-        out = self.learner.step(self.buffer.sample(self.cfg.agent.batch_size, self.cfg.device))
+        """One off-policy update on a sampled batch; the detached losses (``algo.loss_names``)."""
+        out = self.algo.update(self.buffer.sample(self.cfg.agent.batch_size, self.cfg.device))
         self.updates += 1
         return out
+
+    def learn(self, batch, sync_weights) -> dict[str, float]:
+        """What the algorithm learns from one collected batch, and when the collectors get the new weights.
+
+        Off-policy: the batch joins the replay buffer, the workers are synced, then ``updates_per_batch``
+        updates follow (after warm-up; they overlap the workers' next batch). On-policy: the algorithm
+        learns from the batch itself, then the workers are synced, so the next batch is the new policy's."""
+        cfg = self.cfg.agent
+        if not self.algo.off_policy:
+            before = self.algo.updates
+            logs = self.algo.learn(batch)
+            self.updates += self.algo.updates - before
+            sync_weights()
+            return logs
+        self.buffer.extend(self.transitions(batch.cpu()))
+        sync_weights()
+        if self.frames < cfg.warmup_frames or len(self.buffer) < cfg.batch_size:
+            return {}
+        for _ in range(cfg.updates_per_batch):
+            losses = self.update()
+        return dict(zip(self.algo.loss_names, losses.tolist(), strict=True))
 
     def _held_out(self, policy, prefix: str) -> dict[str, float]:
         """Success, collision rate and return of ``policy`` on every held-out episode x run; with
@@ -224,9 +245,9 @@ class Trainer:
         return self._held_out(constant_weights(torch.tensor(self.cfg.weights.initial)), "baseline_sfw")
 
     def state(self) -> dict:
-        return {"sac": self.sac.state_dict(), "actor": self.actor.state_dict(), "optim": self.learner.state_dict(),
-                "frames": self.frames, "updates": self.updates, "history": json.dumps(self.history),
-                "best": json.dumps(self.best), "torch_rng": torch.get_rng_state(),
+        return {"algorithm": self.cfg.agent.algorithm, "agent": self.algo.state_dict(),
+                "actor": self.actor.state_dict(), "frames": self.frames, "updates": self.updates,
+                "history": json.dumps(self.history), "best": json.dumps(self.best), "torch_rng": torch.get_rng_state(),
                 **({"cuda_rng": torch.cuda.get_rng_state()} if str(self.cfg.device).startswith("cuda") else {})}
 
     def save(self) -> Path:
@@ -235,6 +256,10 @@ class Trainer:
         checkpoint whose buffer state can be rebuilt exactly. Cost: one interval's rows, not the buffer."""
         folder = self.run_dir / "checkpoints"
         folder.mkdir(parents=True, exist_ok=True)
+        if self.buffer is None:
+            path = save_checkpoint(folder, self.state(), self.config_yaml(), self.frames)
+            tqdm.write(f"checkpoint at {self.frames} frames: {path}")
+            return path
         meta = self.buffer.save(str(self.frames))
         state = self.state() | {"buffer": meta, "buffer_size": len(self.buffer)}
         path = save_checkpoint(folder, state, self.config_yaml(), self.frames)
@@ -265,10 +290,14 @@ class Trainer:
     def restore(self, run: Path) -> None:
         folder = run / "checkpoints" if (run / "checkpoints").is_dir() else run
         state = load_checkpoint(folder)
+        algorithm = state.get("algorithm", "sac")
+        if algorithm != self.cfg.agent.algorithm:
+            raise CheckpointError(f"{state['_path']}: trained with agent.algorithm={algorithm}, this run is "
+                                  f"{self.cfg.agent.algorithm}")
         try:
-            self.sac.load_state_dict(state["sac"])
-            self.learner.load_state_dict(state["optim"])
-            self.buffer.restore(folder / "buffer", state["buffer"])
+            self.algo.load_state_dict(state["agent"])
+            if self.buffer is not None:
+                self.buffer.restore(folder / "buffer", state["buffer"])
         except ReplayBufferError as e:
             raise CheckpointError(str(e)) from None
         except (KeyError, RuntimeError, ValueError, FileNotFoundError) as e:
@@ -280,11 +309,12 @@ class Trainer:
         torch.set_rng_state(state["torch_rng"])
         if "cuda_rng" in state and torch.cuda.is_available():
             torch.cuda.set_rng_state(state["cuda_rng"])
-        if len(self.buffer) != int(state["buffer_size"]):
+        if self.buffer is not None and len(self.buffer) != int(state["buffer_size"]):
             raise CheckpointError(f"{folder / 'buffer'}: holds {len(self.buffer)} transitions, the checkpoint "
                                   f"expects {state['buffer_size']}")
-        self.explore.set_frames(self.frames)
-        print(f"resumed from {state['_path']}: {self.frames} frames, {len(self.buffer)} transitions in the buffer")
+        self.algo.set_frames(self.frames)
+        held = f", {len(self.buffer)} transitions in the buffer" if self.buffer is not None else ""
+        print(f"resumed from {state['_path']}: {self.frames} frames{held}")
 
     # -------------------------------------------------------------- loop
 
@@ -316,22 +346,16 @@ class Trainer:
         try:
             for batch in collector:
                 self.frames += batch.numel()
-                self.buffer.extend(self.transitions(batch.cpu()))
-                self.explore.set_frames(self.frames)
-                collector.update_policy_weights_()
+                self.algo.set_frames(self.frames)
+                logs = self.learn(batch, collector.update_policy_weights_)
                 done = batch.get(("next", "done")).squeeze(-1)  # [*rows, time]
                 if done.any():
                     ep_success += batch.get(("next", "info", "success"))[done].squeeze(-1).tolist()
                     ep_success = ep_success[-100:]
-                logs: dict[str, float] = {}
-                if self.frames >= cfg.agent.warmup_frames and len(self.buffer) >= cfg.agent.batch_size:
-                    for _ in range(cfg.agent.updates_per_batch):
-                        losses = self.update()
-                    logs = dict(zip(LOSS_NAMES, losses.tolist(), strict=True))
                 fps = (self.frames) / max(time.perf_counter() - start, 1e-9)
                 logs.update({"train/reward": batch.get(("next", "reward")).mean().item(), "train/fps": fps,
                              "train/elapsed_s": time.perf_counter() - start,
-                             "train/random_prob": float(self.explore.p), "train/updates": self.updates})
+                             "train/random_prob": self.algo.exploration, "train/updates": self.updates})
                 if ep_success:
                     logs["train/success"] = sum(ep_success) / len(ep_success)
                 if self.frames >= next_eval:

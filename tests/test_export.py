@@ -15,7 +15,7 @@ import torch
 import yaml
 from torchrl.data import Bounded
 
-from sfw_rl.agent.config import SACConfig
+from sfw_rl.agent.config import AgentConfig
 from sfw_rl.agent.sac import make_actor
 from sfw_rl.checkpoint import save_checkpoint
 from sfw_rl.constants import STATIC_BEST_WEIGHTS
@@ -33,7 +33,7 @@ def run(tmp_path_factory) -> Path:
     """A training run folder holding a small random actor (no training)."""
     torch.manual_seed(0)
     spec = Bounded(low=torch.tensor(W.low), high=torch.tensor(W.high), shape=(5,))
-    actor = make_actor(59, spec, SACConfig(hidden=[32, 16]))
+    actor = make_actor(59, spec, AgentConfig(hidden=[32, 16]))
     with torch.no_grad():  # larger outputs, so that some weights saturate near their bounds too
         for p in actor.parameters():
             p.mul_(3.0)

@@ -15,7 +15,7 @@ import torch
 import yaml
 from torchrl.data import Bounded
 
-from sfw_rl.agent.config import SACConfig
+from sfw_rl.agent.config import AgentConfig
 from sfw_rl.agent.sac import make_actor
 from sfw_rl.checkpoint import CheckpointError, save_checkpoint
 from sfw_rl.metrics import METRIC_KEYS
@@ -168,7 +168,7 @@ def _config(hidden=(16, 8), people=4, sectors=36) -> str:
 def _actor(hidden=(16, 8)):
     torch.manual_seed(3)
     spec = Bounded(low=torch.tensor(LOW), high=torch.tensor(HIGH), shape=(5,))
-    return make_actor(59, spec, SACConfig(hidden=list(hidden)))
+    return make_actor(59, spec, AgentConfig(hidden=list(hidden)))
 
 
 def _loc(actor, obs):
@@ -193,10 +193,10 @@ def test_policy_round_trips_through_a_checkpoint(tmp_path):
 
 
 @pytest.mark.parametrize(("config", "state", "message"), [
-    (_config(hidden=(32, 8)), "actor", "does not match the SFW-SAC actor"),  # other layer sizes
-    (_config(people=3), "actor", "does not match the SFW-SAC actor"),  # other observation size
-    ("agent: {}\n", "actor", "does not match the SFW-SAC actor"),  # config without the keys
-    (_config(), "critic", "does not match the SFW-SAC actor"),  # no actor in the state
+    (_config(hidden=(32, 8)), "actor", "does not match the actor its config names"),  # other layer sizes
+    (_config(people=3), "actor", "does not match the actor its config names"),  # other observation size
+    ("agent: {}\n", "actor", "does not match the actor its config names"),  # config without the keys
+    (_config(), "critic", "does not match the actor its config names"),  # no actor in the state
 ])
 def test_mismatched_checkpoint_gives_one_line_error(tmp_path, config, state, message):
     save_checkpoint(tmp_path, {state: _actor().state_dict()}, config, frames=1)

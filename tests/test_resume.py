@@ -87,9 +87,9 @@ def test_learner_continues_exactly_after_a_kill(tmp_path):
             snap["len_cursor"] = (len(trainer.buffer), trainer.buffer.cursor)
             # the straight run's learner from here: five updates on a copy, RNG put back afterwards
             rng = torch.get_rng_state()
-            sac = copy.deepcopy(trainer.sac)
+            sac = copy.deepcopy(trainer.algo.sac)
             learner = Learner(sac, cfg.agent)
-            learner.load_state_dict(copy.deepcopy(trainer.learner.state_dict()))
+            learner.load_state_dict(copy.deepcopy(trainer.algo.learner.state_dict()))
             buf = MemmapReplay(cfg.agent.buffer_size, tmp_path / "straight_buffer", undo_rows=0)
             buf.restore(run / "checkpoints" / "buffer", load_checkpoint(path)["buffer"])
             snap["updates"] = torch.stack([learner.step(buf.sample(cfg.agent.batch_size)) for _ in range(5)])
@@ -107,16 +107,16 @@ def test_learner_continues_exactly_after_a_kill(tmp_path):
     resumed.restore(run)
     # every part of the state equals the checkpoint's
     state = resumed.state()
-    for key in ("sac", "actor", "optim", "frames", "updates", "history", "best", "torch_rng"):
+    for key in ("algorithm", "agent", "actor", "frames", "updates", "history", "best", "torch_rng"):
         assert_tree_equal(state[key], snap["state"][key], key)
     assert (len(resumed.buffer), resumed.buffer.cursor) == snap["len_cursor"]
     for k, v in snap["buffer"].items():
         assert torch.equal(resumed.buffer.data[k], v), k
-    assert float(resumed.explore.p) == pytest.approx(schedule(64, cfg))
+    assert float(resumed.algo.policy.p) == pytest.approx(schedule(64, cfg))
     # and the learner continues exactly
     updates = torch.stack([resumed.update() for _ in range(5)])
     assert torch.equal(updates, snap["updates"])
-    for p, q in zip(resumed.sac.parameters(), snap["params"], strict=True):
+    for p, q in zip(resumed.algo.sac.parameters(), snap["params"], strict=True):
         assert torch.equal(p.detach(), q)
 
 
@@ -154,14 +154,15 @@ def test_sigkill_then_restore_equals_the_checkpoint(tmp_path):
     trainer = Trainer(cfg, tmp_path / "resumed")
     trainer.restore(run)
     now = trainer.state()
-    for key in ("sac", "actor", "optim", "torch_rng"):
+    for key in ("algorithm", "agent", "actor", "torch_rng"):
         assert_tree_equal(now[key], state[key], key)
     assert (trainer.frames, trainer.updates) == (frames, state["updates"]) and state["updates"] > 0
-    assert trainer.sac.log_alpha.item() == state["sac"]["log_alpha"].item() != pytest.approx(math.log(0.2))
+    log_alpha = state["agent"]["sac"]["log_alpha"].item()
+    assert trainer.algo.sac.log_alpha.item() == log_alpha != pytest.approx(math.log(0.2))
     # the target critic is restored, not re-copied from the critic
-    assert not torch.equal(trainer.sac.critic_target.weights[0], trainer.sac.critic.weights[0])
+    assert not torch.equal(trainer.algo.sac.critic_target.weights[0], trainer.algo.sac.critic.weights[0])
     assert len(trainer.buffer) == state["buffer_size"] == frames
-    assert float(trainer.explore.p) == pytest.approx(schedule(frames, cfg))
+    assert float(trainer.algo.policy.p) == pytest.approx(schedule(frames, cfg))
     trainer.buffer.extend(trainer.buffer.sample(16))  # writing the copy leaves the killed run's files alone
     for k, data in source.items():
         assert (run / "checkpoints" / "buffer" / f"{k}.bin").read_bytes() == data

@@ -11,7 +11,7 @@ from torchrl.data.postprocs import MultiStep
 from torchrl.modules import MLP, ValueOperator
 from torchrl.objectives import SACLoss
 
-from sfw_rl.agent.config import SACConfig
+from sfw_rl.agent.config import AgentConfig
 from sfw_rl.agent.replay import MemmapReplay
 from sfw_rl.agent.sac import SAC, Learner, make_actor
 from sfw_rl.train import to_transitions
@@ -20,7 +20,7 @@ OBS, ACT = 7, 5
 SPEC = Bounded(low=torch.tensor([0.1, 0.1, 0.1, 0.5, 0.5]), high=torch.tensor([1.5, 1.0, 1.0, 3.0, 3.0]), shape=(5,))
 
 
-def make_sac(cfg: SACConfig) -> SAC:
+def make_sac(cfg: AgentConfig) -> SAC:
     torch.manual_seed(3)
     return SAC(make_actor(OBS, SPEC, cfg), OBS, ACT, cfg)
 
@@ -32,7 +32,7 @@ def batch(n: int = 16, seed: int = 1) -> dict:
             "terminated": torch.rand(n, generator=g) < 0.3, "discount": torch.full((n,), 0.99)}
 
 
-def torchrl_loss(sac: SAC, cfg: SACConfig) -> SACLoss:
+def torchrl_loss(sac: SAC, cfg: AgentConfig) -> SACLoss:
     """TorchRL's SACLoss over the same actor, with the ensemble's weights copied into its vmapped critics."""
     net = MLP(in_features=OBS + ACT, out_features=1, num_cells=list(cfg.hidden), activation_class=torch.nn.ReLU)
     loss = SACLoss(actor_network=sac.actor, qvalue_network=ValueOperator(net, in_keys=["observation", "action"]),
@@ -47,7 +47,7 @@ def torchrl_loss(sac: SAC, cfg: SACConfig) -> SACLoss:
 
 
 def test_losses_and_gradients_equal_torchrl_sacloss():
-    cfg = SACConfig(hidden=[32, 32])
+    cfg = AgentConfig(hidden=[32, 32])
     sac = make_sac(cfg)
     loss = torchrl_loss(sac, cfg)
     b = batch()
@@ -74,7 +74,7 @@ def test_losses_and_gradients_equal_torchrl_sacloss():
 
 
 def test_log_prob_equals_tanh_normal():
-    cfg = SACConfig(hidden=[32, 32])
+    cfg = AgentConfig(hidden=[32, 32])
     sac = make_sac(cfg)
     obs = torch.randn(64, OBS)
     torch.manual_seed(5)
@@ -91,7 +91,7 @@ def test_log_prob_equals_tanh_normal():
 
 
 def test_terminated_rows_do_not_bootstrap_and_discount_is_per_row():
-    cfg = SACConfig(hidden=[8])
+    cfg = AgentConfig(hidden=[8])
     sac = make_sac(cfg)
     b = batch(4)
     b["reward"] = torch.tensor([1.0, 2.0, 3.0, 4.0])
@@ -117,20 +117,20 @@ def grad_norms(params) -> float:
 
 def test_each_network_clipped_to_its_own_norm():
     b = batch(32)
-    free = Learner(make_sac(SACConfig(hidden=[32, 32], actor_max_grad_norm=0, critic_max_grad_norm=0)),
-                   SACConfig(hidden=[32, 32], actor_max_grad_norm=0, critic_max_grad_norm=0))
+    free = Learner(make_sac(AgentConfig(hidden=[32, 32], actor_max_grad_norm=0, critic_max_grad_norm=0)),
+                   AgentConfig(hidden=[32, 32], actor_max_grad_norm=0, critic_max_grad_norm=0))
     torch.manual_seed(0)
     free.step(b)
     actor_norm, critic_norm = grad_norms(free.actor_params), grad_norms(free.critic_params)
     assert critic_norm > 1e-2 and actor_norm > 1e-3
-    cfg = SACConfig(hidden=[32, 32], actor_max_grad_norm=0, critic_max_grad_norm=critic_norm / 10)
+    cfg = AgentConfig(hidden=[32, 32], actor_max_grad_norm=0, critic_max_grad_norm=critic_norm / 10)
     clipped = Learner(make_sac(cfg), cfg)
     torch.manual_seed(0)
     clipped.step(b)
     # the critic's gradient is scaled to its own limit; the actor's is untouched by the critic's size
     assert grad_norms(clipped.critic_params) == pytest.approx(critic_norm / 10, rel=1e-4)
     assert grad_norms(clipped.actor_params) == pytest.approx(actor_norm, rel=1e-5)
-    cfg = SACConfig(hidden=[32, 32], actor_max_grad_norm=actor_norm / 4, critic_max_grad_norm=0)
+    cfg = AgentConfig(hidden=[32, 32], actor_max_grad_norm=actor_norm / 4, critic_max_grad_norm=0)
     clipped = Learner(make_sac(cfg), cfg)
     torch.manual_seed(0)
     clipped.step(b)
@@ -139,7 +139,7 @@ def test_each_network_clipped_to_its_own_norm():
 
 
 def test_target_follows_with_tau_and_alpha_learns():
-    cfg = SACConfig(hidden=[16], tau=0.25)
+    cfg = AgentConfig(hidden=[16], tau=0.25)
     sac = make_sac(cfg)
     learner = Learner(sac, cfg)
     before = [p.detach().clone() for p in sac.critic_target.parameters()]
@@ -148,15 +148,15 @@ def test_target_follows_with_tau_and_alpha_learns():
     for t, old, new in zip(sac.critic_target.parameters(), before, sac.critic.parameters(), strict=True):
         torch.testing.assert_close(t, old + 0.25 * (new.detach() - old))
     assert sac.log_alpha.item() != log_alpha
-    fixed = SACConfig(hidden=[16], fixed_alpha=True)
+    fixed = AgentConfig(hidden=[16], fixed_alpha=True)
     sac = make_sac(fixed)
     Learner(sac, fixed).step(batch())
     assert sac.log_alpha.item() == pytest.approx(math.log(0.2)) and "alpha" not in Learner(sac, fixed).optim
 
 
 def test_compiled_update_equals_eager():
-    cfg = SACConfig(hidden=[16, 16])
-    eager, compiled = Learner(make_sac(cfg), cfg), Learner(make_sac(cfg), SACConfig(hidden=[16, 16], compile=True))
+    cfg = AgentConfig(hidden=[16, 16])
+    eager, compiled = Learner(make_sac(cfg), cfg), Learner(make_sac(cfg), AgentConfig(hidden=[16, 16], compile=True))
     for i in range(3):
         b = batch(8, seed=i)
         torch.manual_seed(i)

@@ -1,4 +1,4 @@
-"""Schemas of the agent, collector and logger config groups."""
+"""Schemas of the agent (sac, td3, ppo), collector and logger config groups."""
 
 from __future__ import annotations
 
@@ -6,46 +6,107 @@ from dataclasses import dataclass, field
 
 COLLECTOR_KINDS = ("single", "parallel_env", "multi_sync", "multi_async")
 LOGGER_BACKENDS = ("csv", "tensorboard", "none")
+ALGORITHMS = ("sac", "td3", "ppo")
 
 
 @dataclass
-class SACConfig:
-    """Soft Actor-Critic settings (TorchRL SACLoss); defaults from TorchRL's SAC example and the paper."""
+class TD3Config:
+    """TD3 (TorchRL ``TD3Loss``) settings. TD3 acts in the unit box [-1, 1]^5 mapped affinely onto the weight
+    ranges, so both noises are in half-ranges of each weight, as in the TD3 paper's [-1, 1] actions."""
 
+    policy_noise: float = 0.2  # target-policy smoothing noise (std)
+    noise_clip: float = 0.5
+    exploration_noise: float = 0.1  # Gaussian noise of the collector's actions (std)
+    policy_delay: int = 2  # critic updates per actor (and target) update
+
+
+@dataclass
+class PPOConfig:
+    """PPO (TorchRL ``ClipPPOLoss`` + ``GAE``) settings; PPO learns from each collected batch only."""
+
+    clip_epsilon: float = 0.2
+    gae_lambda: float = 0.95
+    epochs: int = 10  # passes over each collected batch
+    minibatch_size: int = 256
+    entropy_coef: float = 1e-3
+    critic_coef: float = 0.5
+    normalize_advantage: bool = True
+
+
+@dataclass
+class AgentConfig:
+    """The learning algorithm (``agent.algorithm``) and its settings.
+
+    The fields shared by the algorithms sit at the top level; ``td3`` and ``ppo`` hold what only they use.
+    Defaults follow TorchRL's sota SAC example and the paper; ``agent=td3`` / ``agent=ppo`` switch the
+    algorithm (conf/agent/)."""
+
+    algorithm: str = "sac"  # sac | td3 | ppo
     hidden: list[int] = field(default_factory=lambda: [256, 256])
     lr: float = 3e-4
     gamma: float = 0.99
-    tau: float = 0.005  # target-network soft update rate
-    alpha_init: float = 0.2
-    fixed_alpha: bool = False
-    batch_size: int = 256
-    buffer_size: int = 1_000_000
-    updates_per_batch: int = 16  # gradient steps per collected batch
-    warmup_frames: int = 2_000  # uniformly random weights before learning starts
-    random_prob: float = 0.3  # after warm-up, probability of a random action ...
+    tau: float = 0.005  # target-network soft update rate (sac, td3)
+    alpha_init: float = 0.2  # sac: initial entropy temperature
+    fixed_alpha: bool = False  # sac
+    batch_size: int = 256  # sac, td3: replay sample per update
+    buffer_size: int = 1_000_000  # sac, td3
+    updates_per_batch: int = 16  # sac, td3: gradient steps per collected batch
+    warmup_frames: int = 2_000  # sac, td3: uniformly random weights before learning starts
+    random_prob: float = 0.3  # sac, td3: after warm-up, probability of a random action ...
     random_decay_frames: float = 20_000  # ... decaying as exp(-frames / this)
     # gradient-norm clipping, each network on its own (0 = off); one norm over actor + critics would let
     # the critics' large gradients scale the actor's down
     actor_max_grad_norm: float = 10.0
     critic_max_grad_norm: float = 10.0
-    n_steps: int = 1  # n-step returns (TorchRL MultiStep on the collected batches); 1 = one-step TD
-    compile: bool = False  # torch.compile the update's loss (forward + backward): ~3x updates/s, ~20 s once
-    cudagraphs: bool = False  # on CUDA, also capture the compiled step in a CUDA graph ("reduce-overhead")
+    n_steps: int = 1  # sac, td3: n-step returns (TorchRL MultiStep on the collected batches); 1 = one-step TD
+    compile: bool = False  # sac: torch.compile the update's loss (forward + backward): ~3x updates/s, ~20 s once
+    cudagraphs: bool = False  # sac on CUDA: also capture the compiled step in a CUDA graph ("reduce-overhead")
+    td3: TD3Config = field(default_factory=TD3Config)
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+
+    @property
+    def off_policy(self) -> bool:
+        """Learns from a replay buffer (sac, td3) rather than from each batch once (ppo)."""
+        return self.algorithm != "ppo"
 
     def validate(self) -> None:
+        if self.algorithm not in ALGORITHMS:
+            raise ValueError(f"agent.algorithm: expected one of {ALGORITHMS}, got {self.algorithm!r}")
         for name in ("lr", "tau", "batch_size", "buffer_size", "updates_per_batch"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"agent.{name}: must be > 0, got {getattr(self, name)}")
+        if not self.hidden or min(self.hidden) <= 0:
+            raise ValueError(f"agent.hidden: expected a non-empty list of layer widths > 0, got {list(self.hidden)}")
         if self.actor_max_grad_norm < 0 or self.critic_max_grad_norm < 0:
             raise ValueError("agent.actor_max_grad_norm / agent.critic_max_grad_norm: must be >= 0 (0 = off)")
         if self.n_steps < 1:
             raise ValueError(f"agent.n_steps: must be >= 1, got {self.n_steps}")
+        if self.compile and self.algorithm != "sac":
+            raise ValueError(f"agent.compile: only the sac update is compiled, not {self.algorithm}")
         if self.cudagraphs and not self.compile:
             raise ValueError("agent.cudagraphs: needs agent.compile=true")
         if not 0 <= self.random_prob <= 1:
             raise ValueError(f"agent.random_prob: must lie in [0, 1], got {self.random_prob}")
         if not 0 < self.gamma <= 1:
             raise ValueError(f"agent.gamma: must lie in (0, 1], got {self.gamma}")
+        if self.algorithm == "td3":
+            t = self.td3
+            if t.policy_noise < 0 or t.noise_clip < 0 or t.exploration_noise < 0:
+                raise ValueError("agent.td3.policy_noise / noise_clip / exploration_noise: must be >= 0")
+            if t.policy_delay < 1:
+                raise ValueError(f"agent.td3.policy_delay: must be >= 1, got {t.policy_delay}")
+        if self.algorithm == "ppo":
+            p = self.ppo
+            if self.n_steps != 1:
+                raise ValueError("agent.n_steps: ppo's GAE already looks ahead (agent.ppo.gae_lambda); keep 1")
+            if not 0 < p.clip_epsilon < 1:
+                raise ValueError(f"agent.ppo.clip_epsilon: must lie in (0, 1), got {p.clip_epsilon}")
+            if not 0 <= p.gae_lambda <= 1:
+                raise ValueError(f"agent.ppo.gae_lambda: must lie in [0, 1], got {p.gae_lambda}")
+            if p.epochs < 1 or p.minibatch_size < 1:
+                raise ValueError("agent.ppo.epochs / agent.ppo.minibatch_size: must be >= 1")
+            if p.entropy_coef < 0 or p.critic_coef < 0:
+                raise ValueError("agent.ppo.entropy_coef / agent.ppo.critic_coef: must be >= 0")
 
 
 @dataclass

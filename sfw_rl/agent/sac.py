@@ -27,28 +27,36 @@ from torch import nn
 from torchrl.data import Bounded
 from torchrl.modules import MLP, ProbabilisticActor, TanhNormal
 
-from .config import SACConfig
+from .config import AgentConfig
 
 LOG_2 = math.log(2.0)
 HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
 
 
-def make_actor(obs_size: int, action_spec: Bounded, cfg: SACConfig) -> ProbabilisticActor:
-    """Gaussian actor squashed into the weight ranges (TanhNormal between the spec's bounds)."""
+def spec_bounds(action_spec: Bounded) -> tuple[torch.Tensor, torch.Tensor]:
+    """The per-weight bounds [n_act] of a (possibly batched) action spec."""
+    low, high = action_spec.space.low, action_spec.space.high
+    while low.dim() > 1:
+        low, high = low[0], high[0]
+    return low, high
+
+
+def make_actor(obs_size: int, action_spec: Bounded, cfg: AgentConfig, return_log_prob: bool = False
+               ) -> ProbabilisticActor:
+    """Gaussian actor squashed into the weight ranges (TanhNormal between the spec's bounds); PPO's
+    collectors also record each action's log-probability (``return_log_prob``)."""
     n_act = action_spec.shape[-1]
     net = nn.Sequential(MLP(in_features=obs_size, out_features=2 * n_act, num_cells=list(cfg.hidden),
                             activation_class=nn.ReLU), NormalParamExtractor(scale_lb=1e-4))
     module = TensorDictModule(net, in_keys=["observation"], out_keys=["loc", "scale"])
-    low, high = action_spec.space.low, action_spec.space.high
-    while low.dim() > 1:
-        low, high = low[0], high[0]
+    low, high = spec_bounds(action_spec)
     return ProbabilisticActor(
         module=module,
         in_keys=["loc", "scale"],
         spec=Bounded(low=low, high=high, shape=(n_act,), device=low.device),
         distribution_class=TanhNormal,
         distribution_kwargs={"low": low, "high": high},
-        return_log_prob=False,
+        return_log_prob=return_log_prob,
         default_interaction_type="random",
     )
 
@@ -98,7 +106,7 @@ class SAC(nn.Module):
     with target entropy ``H = -action_dim``. ``discount`` is gamma per row (gamma**n for n-step rows).
     """
 
-    def __init__(self, actor: ProbabilisticActor, obs_size: int, n_act: int, cfg: SACConfig):
+    def __init__(self, actor: ProbabilisticActor, obs_size: int, n_act: int, cfg: AgentConfig):
         super().__init__()
         self.actor = actor
         self.critic = EnsembleCritic(obs_size + n_act, list(cfg.hidden), 2)
@@ -160,7 +168,7 @@ class Learner:
     inductor graph (compiled at the first step, ~10-30 s on a CPU).
     """
 
-    def __init__(self, sac: SAC, cfg: SACConfig, device: str = "cpu"):
+    def __init__(self, sac: SAC, cfg: AgentConfig, device: str = "cpu"):
         self.sac = sac
         self.cfg = cfg
         fused = torch.device(device).type in ("cpu", "cuda")
@@ -217,7 +225,7 @@ class DecayingRandomPolicy(TensorDictModuleBase):
     carries it along. Draws use torch's global generator, seeded once by the training app.
     """
 
-    def __init__(self, actor: ProbabilisticActor, low: torch.Tensor, high: torch.Tensor, cfg: SACConfig):
+    def __init__(self, actor: TensorDictModuleBase, low: torch.Tensor, high: torch.Tensor, cfg: AgentConfig):
         super().__init__()
         self.actor = actor
         self.cfg = cfg
@@ -245,3 +253,35 @@ class DecayingRandomPolicy(TensorDictModuleBase):
         pick = torch.rand(action.shape[:-1], device=action.device) < self.p
         td.set("action", torch.where(pick.unsqueeze(-1), rand_action, action))
         return td
+
+
+class SACAlgorithm:
+    """SAC as the trainer drives every algorithm (``sfw_rl.agent.algorithms``): the actor, the collectors'
+    policy (with the decaying random exploration), one update per replay batch, and the training state."""
+
+    off_policy = True
+    loss_names = LOSS_NAMES
+
+    def __init__(self, cfg: AgentConfig, obs_size: int, action_spec: Bounded, device: str = "cpu"):
+        self.actor = make_actor(obs_size, action_spec, cfg)
+        self.sac = SAC(self.actor, obs_size, action_spec.shape[-1], cfg).to(device)
+        self.learner = Learner(self.sac, cfg, device)
+        low, high = spec_bounds(action_spec)
+        self.policy = DecayingRandomPolicy(self.actor, low, high, cfg)
+
+    @property
+    def exploration(self) -> float:
+        return float(self.policy.p)
+
+    def set_frames(self, frames: int) -> None:
+        self.policy.set_frames(frames)
+
+    def update(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+        return self.learner.step(batch)
+
+    def state_dict(self) -> dict:
+        return {"sac": self.sac.state_dict(), "optim": self.learner.state_dict()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.sac.load_state_dict(state["sac"])
+        self.learner.load_state_dict(state["optim"])

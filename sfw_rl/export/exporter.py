@@ -184,7 +184,8 @@ def observation_layout(spec: ObservationSpec) -> list[dict]:
     return [{"index": i} | r for i, r in enumerate(rows)]
 
 
-def sidecar(spec: ObservationSpec, model_file: str, fmt: str, checkpoint: str, frames: int | None) -> dict:
+def sidecar(spec: ObservationSpec, model_file: str, fmt: str, checkpoint: str, frames: int | None,
+            algorithm: str = "sac") -> dict:
     return {
         "format": fmt,
         "model": model_file,
@@ -201,7 +202,7 @@ def sidecar(spec: ObservationSpec, model_file: str, fmt: str, checkpoint: str, f
         "normalisation": {"people_range": spec.people_range, "lidar_range": spec.lidar_range,
                           "goal_distance_scale": spec.goal_scale,
                           **({"motion": spec.motion._asdict()} if spec.motion is not None else {})},
-        "source": {"checkpoint": checkpoint, "frames": frames},
+        "source": {"checkpoint": checkpoint, "frames": frames, "algorithm": algorithm},
     }
 
 
@@ -262,7 +263,8 @@ def export(cfg: ExportConfig, out_dir: Path) -> dict:
             traced = torch.jit.trace(model, (example,))
         traced.save(str(path))
     frames = state.get("_frames")
-    meta = sidecar(spec, path.name, cfg.format, str(cfg.checkpoint), frames)
+    algorithm = str(((yaml.safe_load(state.get("_config") or "") or {}).get("agent") or {}).get("algorithm", "sac"))
+    meta = sidecar(spec, path.name, cfg.format, str(cfg.checkpoint), frames, algorithm)
     (out_dir / "policy.json").write_text(json.dumps(meta, indent=1) + "\n")
     nav2 = out_dir / "nav2"
     nav2.mkdir(exist_ok=True)
