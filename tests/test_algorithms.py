@@ -124,6 +124,7 @@ def test_ppo_learns_from_a_collected_batch():
     assert all(not torch.equal(p, q) for p, q in zip(after, before, strict=True))
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("algorithm", ["td3", "ppo"])
 def test_training_run_loads_exports_and_resumes(tmp_path, algorithm):
     cfg = config(f"agent={algorithm}", "agent.ppo.epochs=2", "agent.ppo.minibatch_size=16")
@@ -151,6 +152,7 @@ def test_training_run_loads_exports_and_resumes(tmp_path, algorithm):
     assert json.loads(Path(out["sidecar"]).read_text())["source"]["algorithm"] == algorithm
 
 
+@pytest.mark.integration
 def test_resume_refuses_a_checkpoint_of_another_algorithm(tmp_path):
     run = tmp_path / "run"
     Trainer(config("agent=td3", "collector.total_frames=64"), run).run()

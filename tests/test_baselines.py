@@ -78,6 +78,7 @@ def test_the_default_grid_holds_dwa_sfw_and_static_best():
         assert tuple(w) in grid
 
 
+@pytest.mark.integration
 def test_oracle_is_at_least_every_grid_set_on_every_episode(tmp_path):
     grid = [list(STATIC_BEST_WEIGHTS), list(DWA_WEIGHTS)]
     cfg = EvaluateConfig(methods=["static_best", "dwa", "oracle_static", "stall_rule"], runs=2, plots=False,

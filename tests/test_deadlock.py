@@ -48,6 +48,7 @@ def _drive(world: dict, name: str, runs: int = 10):
     return sim, drive(sim, pl, SFW.expand(runs, 5))
 
 
+@pytest.mark.integration
 def test_group_standing_on_the_path_is_passed():
     """Before: every planner stopped in front of the group (the path runs through it and C_d pulls back
     to it). Now the progress checker fails after 10 s, the recovery's retry re-plans the global path
@@ -60,6 +61,7 @@ def test_group_standing_on_the_path_is_passed():
 
 @pytest.mark.xfail(strict=True, reason="open: under the SFW weights a 0.8 m robot and a 0.7 m person cannot "
                    "both pass in 1.8 m; docs/planner.md 'Head-on in a narrow passage' has the analysis")
+@pytest.mark.integration
 def test_head_on_in_a_narrow_passage_resolves():
     sim, res = _drive(passage(), "headon")
     person_out = sim.state.ped_pos[:, 0, 0] < 4.0  # the person left the passage at its west end

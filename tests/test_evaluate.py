@@ -56,6 +56,7 @@ def run_eval(tmp_path: Path, *overrides: str, timeout: int = 300) -> subprocess.
                           capture_output=True, text=True, timeout=timeout)
 
 
+@pytest.mark.integration
 def test_single_scenario_with_sfw_and_dwa(tmp_path):
     for planner in ("sfw", "dwa"):
         out = tmp_path / planner
@@ -70,6 +71,7 @@ def test_single_scenario_with_sfw_and_dwa(tmp_path):
         check_table_against_runs(out)
 
 
+@pytest.mark.integration
 def test_same_seed_same_table_and_plots(tmp_path):
     tables = []
     for i in range(2):
@@ -87,11 +89,13 @@ def test_same_seed_same_table_and_plots(tmp_path):
     assert tables[0] == tables[1]
 
 
+@pytest.mark.integration
 def test_unknown_method_is_refused(tmp_path):
     r = run_eval(tmp_path, "methods=[dwa,magic]", f"hydra.run.dir={tmp_path / 'x'}")
     assert r.returncode == 2 and "unknown method 'magic'" in r.stderr
 
 
+@pytest.mark.integration
 def test_sfw_sac_needs_a_checkpoint(tmp_path):
     r = run_eval(tmp_path, "methods=[sfw_sac]", f"hydra.run.dir={tmp_path / 'x'}")
     assert r.returncode == 2 and "checkpoint" in r.stderr

@@ -111,6 +111,7 @@ def test_bad_input(run, tmp_path):
         WeightPolicy(tmp_path)
 
 
+@pytest.mark.integration
 def test_command_line(run, tmp_path):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     ok = subprocess.run([sys.executable, "-m", "sfw_rl.export", f"checkpoint={run}", "format=onnx",

@@ -120,6 +120,7 @@ def test_negate_yaw_png_and_staircases(tmp_path):
     assert len(world.segments) <= 6
 
 
+@pytest.mark.integration
 def test_round_trip_world_map_world_keeps_free_space_within_a_cell(tmp_path):
     """World -> map -> world: the free space the robot can reach moves by at most one cell (its diagonal,
     for cells a wall only clips at a corner), plus the test grid's spacing."""

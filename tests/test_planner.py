@@ -274,6 +274,7 @@ def test_cheap_prediction_mostly_agrees_with_exact(default_wt):
     assert (exact.chosen == cheap.chosen).float().mean() >= 0.8
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("prediction", ["exact", "cheap"])
 def test_compiled_planner_matches_eager(default_wt, prediction):
     """``compile: true`` runs the same arithmetic as eager mode: same decisions and (to float32 rounding)

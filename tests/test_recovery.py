@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 import torch
 
 from sfw_rl.envs.config import EnvConfig
@@ -53,6 +54,7 @@ def test_progress_resets_the_checker_and_it_can_be_switched_off():
     assert events == [(4.0, RECOVERY), (5.0, RETRY), (9.0, FAILED)]
 
 
+@pytest.mark.integration
 def test_recoveries_in_trace_metrics_and_events():
     """A robot whose goal lies behind a wall of standing people it cannot pass: the env's trace carries
     the recovery events, the metrics count them and the episode record lists them."""

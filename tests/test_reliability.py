@@ -13,6 +13,8 @@ import torch
 from sfw_rl.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from sfw_rl.record import read_episode
 
+pytestmark = pytest.mark.integration  # subprocess runs of the apps: see pyproject markers
+
 ROOT = Path(__file__).resolve().parents[1]
 ENV = dict(os.environ, PYTHONPATH=str(ROOT), HYDRA_FULL_ERROR="0")
 LONG = ["+experiment=smoke", "collector.total_frames=100000", "checkpoint_every_frames=32",

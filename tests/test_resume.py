@@ -66,6 +66,7 @@ def assert_tree_equal(a, b, path="") -> None:
         assert a == b, path
 
 
+@pytest.mark.integration
 def test_learner_continues_exactly_after_a_kill(tmp_path):
     """A run checkpoints at 64 frames, collects 48 more (its 48-slot ring wraps over the checkpoint's
     transitions) and dies. The resumed trainer equals the trainer at the checkpoint in every part, and
@@ -125,6 +126,7 @@ def start(tmp_path: Path, *overrides: str) -> subprocess.Popen:
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
 
 
+@pytest.mark.integration
 def test_sigkill_then_restore_equals_the_checkpoint(tmp_path):
     """A real SIGKILL of the training process: the restored trainer (in another run folder, so the
     buffer's files are copied) holds exactly the networks, targets, optimisers, alpha, RNG, schedule

@@ -3,6 +3,7 @@ and drives an episode with weights inside its ranges."""
 
 from pathlib import Path
 
+import pytest
 import torch
 
 from sfw_rl.evaluate import EvaluateConfig, adopt_policy_observation, evaluate_world
@@ -29,6 +30,7 @@ def test_shipped_policy_loads_and_drives_an_episode():
     assert ((w >= low - 1e-5) & (w <= high + 1e-5)).all() and w.std(0).max() > 0  # in range, and it adapts
 
 
+@pytest.mark.integration
 def test_several_checkpoints_beside_the_oracle_keep_their_own_rows():
     # two copies of one policy: sfw_sac@0 and sfw_sac@1 must give the same episodes (paired draws), and the
     # oracle's grid must not swallow their rows

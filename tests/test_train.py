@@ -12,6 +12,8 @@ import yaml
 from sfw_rl.checkpoint import load_checkpoint
 from sfw_rl.policy_io import load_policy
 
+pytestmark = pytest.mark.integration  # subprocess runs of the apps: see pyproject markers
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

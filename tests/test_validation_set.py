@@ -4,6 +4,7 @@ them a training scenario and none near a held-out test episode, composed by ``co
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hydra import compose, initialize_config_dir
 
 from sfw_rl.config import register
@@ -18,6 +19,7 @@ def _compose(*overrides: str):
         return compose("train", overrides=list(overrides))
 
 
+@pytest.mark.integration
 def test_validation_is_disjoint_from_training_and_test_episodes():
     cfg = _compose("+experiment=sac_default")
     assert cfg.evaluation.episodes == [] and cfg.evaluation.scenario.seed != cfg.scenario.seed

@@ -173,6 +173,7 @@ def test_people_meet_the_robot_where_the_episode_says(worlds, world_name):
 # ------------------------------------------------------------------------------ generator
 
 
+@pytest.mark.integration
 def test_generator_makes_1000_valid_reachable_scenarios(worlds, generator, generated):
     scenarios = generated
     world = worlds["paper_train"]
