@@ -9,7 +9,6 @@ from __future__ import annotations
 import torch
 
 from sfw_rl.planner import PlannerConfig, SFWPlanner
-from sfw_rl.planner.benchmark import random_inputs, random_weights
 from sfw_rl.planner.perception import PlannerInput, perceive
 from sfw_rl.planner.sfw import APPROACH, GRID
 from sfw_rl.sim.collision import person_contact, wall_contact
@@ -17,6 +16,7 @@ from sfw_rl.sim.config import SimConfig
 from sfw_rl.sim.maps import build_world_tensors, obstacle_distance
 from sfw_rl.sim.simulator import Simulator
 from sfw_rl.sim.world import load_world, parse_world
+from sfw_rl.testing.planner_inputs import random_inputs, random_weights
 from tests.conftest import room_world
 
 

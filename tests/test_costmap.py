@@ -8,12 +8,12 @@ import pytest
 import torch
 
 from sfw_rl.planner import PlannerConfig, SFWPlanner
-from sfw_rl.planner.benchmark import random_inputs, random_weights
 from sfw_rl.planner.costmap import LocalCostmap
 from sfw_rl.planner.perception import PlannerInput
 from sfw_rl.planner.sfw import costmap_from_distance
 from sfw_rl.sim.maps import build_world_tensors
 from sfw_rl.sim.world import load_world, parse_world
+from sfw_rl.testing.planner_inputs import random_inputs, random_weights
 from tests.conftest import room_world
 
 

@@ -7,10 +7,10 @@ import pytest
 import torch
 
 from sfw_rl.planner import PlannerConfig, SFWPlanner
-from sfw_rl.planner.closed_loop import drive
 from sfw_rl.sim.config import SimConfig
 from sfw_rl.sim.simulator import Simulator
 from sfw_rl.sim.world import parse_world
+from sfw_rl.testing.closed_loop import drive
 
 SFW = torch.tensor([1.0, 0.6, 0.8, 2.0, 2.0])
 JITTER = {"start_jitter": 0.1, "start_yaw_jitter": 0.1, "goal_jitter": 0.1, "ped_jitter": 0.1}

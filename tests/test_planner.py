@@ -22,13 +22,13 @@ from sfw_rl.planner import (
     candidate_grid,
     perceive,
 )
-from sfw_rl.planner.benchmark import random_inputs, random_weights
-from sfw_rl.planner.closed_loop import control_hold, drive
 from sfw_rl.planner.sfw import APPROACH, costmap_from_distance
 from sfw_rl.sim.config import SimConfig
 from sfw_rl.sim.maps import build_world_tensors
 from sfw_rl.sim.simulator import Simulator
 from sfw_rl.sim.world import load_world, parse_world
+from sfw_rl.testing.closed_loop import control_hold, drive
+from sfw_rl.testing.planner_inputs import random_inputs, random_weights
 
 CONF = Path(__file__).resolve().parents[1] / "conf" / "planner"
 

@@ -8,11 +8,11 @@ import pytest
 import torch
 
 from sfw_rl.planner import PlannerConfig, SFWPlanner
-from sfw_rl.planner.benchmark import random_inputs, random_weights
-from sfw_rl.planner.reference import ScalarPlanner, obstacle_force, scalar_states, social_force
 from sfw_rl.sim.maps import build_world_tensors
 from sfw_rl.sim.sfm import SFMParams, robot_interaction
 from sfw_rl.sim.world import load_world
+from sfw_rl.testing.planner_inputs import random_inputs, random_weights
+from sfw_rl.testing.reference_planner import ScalarPlanner, obstacle_force, scalar_states, social_force
 
 F64 = torch.float64
 # the scalar reference is the reference planner: the static costmap and the bare collision test (no margins)

@@ -18,12 +18,12 @@ from sfw_rl.record import (
     RecordingError,
     StepRecord,
     read_episode,
-    synthetic_episode,
     write_episode,
 )
 from sfw_rl.record.mcap_writer import _exact
 from sfw_rl.record.rerun_writer import mcap_to_rrd, write_rrd
 from sfw_rl.record.schemas import SCHEMAS, TOPICS
+from sfw_rl.testing.episodes import synthetic_episode
 
 STEP_ARRAYS = (
     "t",
@@ -151,7 +151,8 @@ def test_cut_file_reads_up_to_its_last_complete_chunk(tmp_path):
 
 KILLED_WRITER = """
 import sys, time
-from sfw_rl.record import McapEpisodeWriter, synthetic_episode
+from sfw_rl.record import McapEpisodeWriter
+from sfw_rl.testing.episodes import synthetic_episode
 record = synthetic_episode(T=int(sys.argv[2]))
 writer = McapEpisodeWriter(sys.argv[1], record.meta, record.scene(), chunk_size=1024 * 1024)
 for i in range(record.num_steps):

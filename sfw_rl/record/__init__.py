@@ -11,7 +11,6 @@ from sfw_rl.record.episode import (
     EpisodeRecord,
     EpisodeScene,
     StepRecord,
-    synthetic_episode,
 )
 from sfw_rl.record.from_batch import episode_records, write_batch
 from sfw_rl.record.mcap_reader import ReadResult, RecordingError, read_episode
@@ -28,7 +27,6 @@ __all__ = [
     "StepRecord",
     "episode_records",
     "read_episode",
-    "synthetic_episode",
     "write_batch",
     "write_episode",
 ]

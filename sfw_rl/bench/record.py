@@ -1,4 +1,4 @@
-"""Cost of recording: ``python -m sfw_rl.record.benchmark`` (per step) or ``... benchmark eval`` (whole eval).
+"""Cost of recording: ``python -m sfw_rl.bench record`` (per step) or ``... record --eval`` (whole evaluation).
 
 :func:`run` reports, on synthetic episodes, what each recording stage costs per simulation step:
 streaming MCAP writes (``write_step``, including the final index), reading the file back, and the
@@ -12,45 +12,32 @@ any trace and once with candidate tracing plus :func:`~sfw_rl.record.from_batch.
 
 from __future__ import annotations
 
-import json
 import os
-import sys
 import tempfile
 import time
-from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from sfw_rl.bench.timing import best_seconds
 from sfw_rl.constants import SFW_WEIGHTS
-from sfw_rl.record.episode import EpisodeRecord, synthetic_episode
+from sfw_rl.record.episode import EpisodeRecord, StepRecord
 from sfw_rl.record.mcap_reader import read_episode
 from sfw_rl.record.mcap_writer import McapEpisodeWriter, write_episode
 from sfw_rl.record.rerun_writer import write_rrd
+from sfw_rl.testing.episodes import synthetic_episode
 
 if TYPE_CHECKING:  # the env stack (torchrl) is imported only when the evaluation benchmark runs
     from sfw_rl.envs.rollout import EpisodeBatch
     from sfw_rl.envs.sfw_env import SFWEnv
 
 
-def _best(fn: Callable[[], Any], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
-
-
-def _timed_stream(record: EpisodeRecord, path: Path) -> float:
-    """Seconds spent in the streaming writer alone (step records are built before the clock starts)."""
-    steps = [record.step_record(i) for i in range(record.num_steps)]
-    start = time.perf_counter()
+def _stream(record: EpisodeRecord, steps: list[StepRecord], path: Path) -> None:
+    """The streaming writer alone: ``steps`` (the record's step records) are built before the clock starts."""
     with McapEpisodeWriter(path, record.meta, record.scene()) as writer:
         for step in steps:
             writer.write_step(step)
         writer.close(record.metrics)
-    return time.perf_counter() - start
 
 
 def run(steps: int = 500, repeats: int = 3) -> dict[str, float]:
@@ -58,9 +45,10 @@ def run(steps: int = 500, repeats: int = 3) -> dict[str, float]:
     record = synthetic_episode(T=steps)
     with tempfile.TemporaryDirectory() as tmp:
         mcap, rrd = Path(tmp) / "episode.mcap", Path(tmp) / "episode.rrd"
-        stream_s = min(_timed_stream(record, mcap) for _ in range(repeats))
-        read_s = _best(lambda: read_episode(mcap), repeats)
-        rrd_s = _best(lambda: write_rrd(record, rrd), repeats)
+        step_records = [record.step_record(i) for i in range(record.num_steps)]
+        stream_s = best_seconds(lambda: _stream(record, step_records, mcap), repeats, warmup=False)
+        read_s = best_seconds(lambda: read_episode(mcap), repeats, warmup=False)
+        rrd_s = best_seconds(lambda: write_rrd(record, rrd), repeats, warmup=False)
         return {
             "steps": float(steps),
             "mcap_write_ms_per_step": 1e3 * stream_s / steps,
@@ -91,12 +79,6 @@ def _rollout(env: SFWEnv, agent_steps: int) -> EpisodeBatch:
     policy = constant_weights(torch.tensor(SFW_WEIGHTS))
     scenario = torch.arange(env.batch_size[0]) % len(env.sim.bank)
     return run_episodes(env, policy, scenario, max_agent_steps=agent_steps)
-
-
-def _timed(fn: Callable[[], Any]) -> tuple[float, Any]:
-    start = time.perf_counter()
-    result = fn()
-    return time.perf_counter() - start, result
 
 
 def run_eval_overhead(batch_size: int = 4, agent_steps: int = 20, repeats: int = 3, threads: int | None = 1
@@ -142,13 +124,15 @@ def run_eval_overhead(batch_size: int = 4, agent_steps: int = 20, repeats: int =
                     for r in episode_records(b, env)
                 ],
             }
-            for _ in range(repeats):
+            for _ in range(repeats):  # interleaved rounds, not best_seconds per configuration: see above
                 for name, each in envs.items():
-                    seconds, batch = _timed(lambda e=each: _rollout(e, agent_steps))
-                    times.setdefault(f"rollout_{name}_s", []).append(seconds)
+                    start = time.perf_counter()
+                    batch = _rollout(each, agent_steps)
+                    times.setdefault(f"rollout_{name}_s", []).append(time.perf_counter() - start)
                 for name, write in writes.items():
-                    seconds, _ = _timed(lambda w=write, b=batch: w(b))
-                    times.setdefault(name, []).append(seconds)
+                    start = time.perf_counter()
+                    write(batch)
+                    times.setdefault(name, []).append(time.perf_counter() - start)
             mcap_kib = sum(p.stat().st_size for p in (out / "default").glob("*.mcap")) / 1024
     finally:
         torch.set_num_threads(previous_threads)
@@ -176,9 +160,3 @@ def run_eval_overhead(batch_size: int = 4, agent_steps: int = 20, repeats: int =
           f"load average {result['load_average_1min']:.2f})")
     return result
 
-
-if __name__ == "__main__":
-    if sys.argv[1:] == ["eval"]:
-        print(json.dumps(run_eval_overhead(), indent=2))
-    else:
-        print(json.dumps(run(), indent=2))

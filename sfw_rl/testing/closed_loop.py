@@ -1,6 +1,7 @@
 """Drive the simulator with the planner in closed loop until every row's episode ends.
 
-This is what the evaluation app runs for the static baselines (SFW, DWA): perceive, plan, hold the
+A test harness for the planner on its own, without the RL environment (the evaluation app runs every
+method, the static baselines included, through ``sfw_rl.envs.rollout.run_episodes``): perceive, plan, hold the
 command for ``round(1 / (rate_hz * dt))`` simulator steps, repeat. Weights are a fixed [B,5] tensor or a
 callable of the simulator state (an agent, a schedule). Per-row outcomes come back as tensors; with
 ``record=True`` every simulator step is stacked as ``[N, B, ...]`` for metrics, plots and logs.
@@ -14,9 +15,9 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-from .perception import perceive
-from .recovery import RECOVERY, RETRY, Recovery
-from .sfw import SFWPlanner
+from sfw_rl.planner.perception import perceive
+from sfw_rl.planner.recovery import RECOVERY, RETRY, Recovery
+from sfw_rl.planner.sfw import SFWPlanner
 
 
 @dataclass

@@ -7,15 +7,13 @@ around the robot, and a waypoint 2 m away.
 from __future__ import annotations
 
 import math
-import time
 
 import torch
 
+from sfw_rl.planner.config import PlannerConfig
+from sfw_rl.planner.perception import PlannerInput, filter_people_points, select_laser_points
 from sfw_rl.sim import lidar
 from sfw_rl.sim.maps import WorldTensors
-
-from .config import PlannerConfig
-from .perception import PlannerInput, filter_people_points, select_laser_points
 
 
 def _free_points(wt: WorldTensors, n: int, clearance: float, g: torch.Generator,
@@ -93,16 +91,3 @@ def random_weights(batch: int, seed: int = 0, dtype: torch.dtype = torch.float32
     low = torch.tensor([0.1, 0.1, 0.1, 0.5, 0.5], dtype=torch.float64)
     high = torch.tensor([1.5, 1.0, 1.0, 3.0, 3.0], dtype=torch.float64)
     return (low + (high - low) * torch.rand(batch, 5, generator=g, dtype=torch.float64)).to(dtype)
-
-
-def _time(fn, repeats: int, min_seconds: float = 1.0) -> float:
-    """Best wall time of ``fn()`` over at least ``repeats`` calls and ``min_seconds`` (after one warm-up
-    call): on a shared machine the minimum is the stable number."""
-    fn()
-    best, spent, n = math.inf, 0.0, 0
-    while n < repeats or spent < min_seconds:
-        t = time.perf_counter()
-        fn()
-        dt = time.perf_counter() - t
-        best, spent, n = min(best, dt), spent + dt, n + 1
-    return best

@@ -12,10 +12,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+from sfw_rl.planner.config import inscribed_radius, rollout_steps
+from sfw_rl.planner.sfw import APPROACH, AT_GOAL, BLOCKED, GRID, WORK_REFERENCE_STEP, planner_sfm
 from sfw_rl.sim.sfm import SFMParams
-
-from .config import inscribed_radius, rollout_steps
-from .sfw import WORK_REFERENCE_STEP, planner_sfm
 
 _TINY = 1e-9
 
@@ -224,8 +223,6 @@ class ScalarPlanner:
     def plan(self, s: ScalarState, weights: list[float]) -> dict:
         """Decision for one row: ``cmd``, ``costs``, ``chosen`` (grid index or -1), ``source``, and the
         per-candidate ``valid``/``total``/``terms`` lists."""
-        from .sfw import APPROACH, AT_GOAL, BLOCKED, GRID
-
         cfg = self.cfg
         social = weights[4] > 0
         totals, valids, terms = [], [], []

@@ -1,0 +1,87 @@
+"""End-to-end training throughput of ``sac_default`` (frames/s, updates/s) and the projected wall time of a run."""
+
+from __future__ import annotations
+
+import time
+
+
+def bench_train(device: str = "cpu", frames: int = 4096, overrides: tuple[str, ...] = (), ratio: float | None = None,
+                project_frames: int = 0) -> list[dict]:
+    """End-to-end training throughput of ``sac_default`` (collector workers, replay, SAC updates) over
+    ``frames`` frames: frames/s and updates/s together, between the first batch that learns and the last
+    (warm-up batches, which only collect, apart), and the whole wall time including start-up (worker spawn,
+    compilation). ``ratio``: updates per collected frame (``agent.updates_per_batch`` = ratio x
+    ``collector.frames_per_batch``; default: the experiment's). ``project_frames``: also time one held-out
+    evaluation, the baseline and a checkpoint, and project the wall time of a run of that many frames
+    (start-up + warm-up at its rate + learning frames at the learning rate + evaluations + checkpoints)."""
+    import tempfile
+    from pathlib import Path
+
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from sfw_rl.config import register
+    from sfw_rl.train import Trainer
+
+    register()
+    conf = Path(__file__).resolve().parents[2] / "conf"
+    with initialize_config_dir(str(conf), version_base="1.3"):
+        exp = OmegaConf.to_object(compose("train", overrides=["+experiment=sac_default", *overrides]))
+    warm = min(exp.agent.warmup_frames, frames // 4)
+    base = ["+experiment=sac_default", f"device={device}", f"collector.total_frames={frames}",
+            f"agent.warmup_frames={warm}", f"evaluation.every_frames={10 * frames}",
+            f"checkpoint_every_frames={10 * frames}", "evaluation.baseline=false", "logger=none"]
+    if ratio is not None:
+        base.append(f"agent.updates_per_batch={max(1, round(ratio * exp.collector.frames_per_batch))}")
+    if not project_frames:  # evaluation left out: one step of one episode
+        base += ["evaluation.runs=1", "evaluation.max_agent_steps=1",
+                 "evaluation.episodes=[{world: paper_train, scenario: ep01}]"]
+    with initialize_config_dir(str(conf), version_base="1.3"):
+        dcfg = compose("train", overrides=[*base, *overrides])
+    cfg = OmegaConf.to_object(dcfg)
+    extra: dict = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        trainer = Trainer(cfg, Path(tmp))
+        summary = trainer.run()
+        wall = time.perf_counter() - start
+        if project_frames:
+            t = time.perf_counter()
+            trainer.evaluate()
+            extra["eval_s"] = time.perf_counter() - t
+            t = time.perf_counter()
+            trainer.baseline()
+            extra["baseline_s"] = time.perf_counter() - t
+            t = time.perf_counter()
+            trainer.save()
+            extra["checkpoint_s"] = time.perf_counter() - t
+    hist = [h for h in trainer.history if "train/elapsed_s" in h]
+    learning = [h for h in hist if h["train/updates"] > 0]
+    first, last = (learning[0], learning[-1]) if len(learning) > 1 else (hist[0], hist[-1])
+    span = max(last["train/elapsed_s"] - first["train/elapsed_s"], 1e-9)
+    fps = (last["frames"] - first["frames"]) / span
+    ups = (last["train/updates"] - first["train/updates"]) / span
+    warm_hist = [h for h in hist if h["train/updates"] == 0]
+    warm_fps = ((warm_hist[-1]["frames"] - warm_hist[0]["frames"])
+                / max(warm_hist[-1]["train/elapsed_s"] - warm_hist[0]["train/elapsed_s"], 1e-9)
+                if len(warm_hist) > 1 else fps)
+    row = {"bench": "train", "device": device, "collector": cfg.collector.kind, "env_batch": cfg.env.batch_size,
+           "workers": cfg.collector.workers, "compile": cfg.planner.compile, "agent_compile": cfg.agent.compile,
+           "prediction": cfg.planner.prediction, "frames": summary["frames"], "updates": summary["updates"],
+           "ratio": cfg.agent.updates_per_batch / cfg.collector.frames_per_batch, "frames_per_s": fps,
+           "updates_per_s": ups, "warmup_frames_per_s": warm_fps, "wall_s": wall,
+           # set-up, first batch (worker spawn, compilation), final evaluation and checkpoint
+           "startup_s": wall - hist[-1]["train/elapsed_s"] + hist[0]["train/elapsed_s"] - extra.get("eval_s", 0.0),
+           "real_time_factor": fps * cfg.env.agent_period, **extra}
+    if project_frames:
+        w = exp.agent.warmup_frames
+        evals = project_frames // exp.evaluation.every_frames + 1  # periodic + final
+        ckpts = project_frames // exp.checkpoint_every_frames + 1
+        projected = (row["startup_s"] + w / warm_fps + (project_frames - w) / fps + evals * extra["eval_s"]
+                     + (extra["baseline_s"] if exp.evaluation.baseline else 0.0) + ckpts * extra["checkpoint_s"])
+        row |= {"project_frames": project_frames, "projected_wall_s": projected,
+                "projected_wall_min": projected / 60}
+        print(f"train: {fps:.0f} frames/s and {ups:.0f} updates/s at ratio {row['ratio']:.3g}; "
+              f"a {project_frames}-frame "
+              f"run projects to {projected / 60:.1f} min ({evals} evaluations of {extra['eval_s']:.0f} s)", flush=True)
+    return [row]
