@@ -142,9 +142,15 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
                f"| {a['method']} | " + " | ".join(
                    f"{_fmt(a[k])} [{_fmt(a[k + ' CI'][0])}, {_fmt(a[k + ' CI'][1])}]" for k in titles) + " |"]
     (out_dir / "table.md").write_text("\n".join(md) + "\n")
+    # keyed by metric name (the display titles are only for people: "columns" maps one to the other)
+    keys = [c[0] for c in COLUMNS]
     summary = {"elapsed_s": elapsed, "methods": methods, "episodes": episodes,
-               "average": {a["method"]: {k: a[k] for k in titles} for a in averages},
-               "seeds": {a["method"]: {k: [a[k], *a[f"{k} CI"]] for k in titles} for a in seeds}}
+               "columns": {k: t for k, t in zip(keys, titles, strict=True)},
+               "average": {a["method"]: {k: a[t] for k, t in zip(keys, titles, strict=True)} for a in averages},
+               "average_ci": {a["method"]: {k: list(a[f"{t} CI"]) for k, t in zip(keys, titles, strict=True)}
+                              for a in averages},
+               "seeds": {a["method"]: {k: [a[t], *a[f"{t} CI"]] for k, t in zip(keys, titles, strict=True)}
+                         for a in seeds}}
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
     if cfg.plots:
         from sfw_rl.plots import proxemics_chart, trajectory_plots

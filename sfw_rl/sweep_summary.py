@@ -24,9 +24,9 @@ def rank(sweep_dir: Path) -> list[dict]:
         cfg = yaml.safe_load(cfg_file.read_text())
         avg = json.loads(summary.read_text())["average"]
         method, row = next(iter(avg.items()))
-        time_s = row["Time [s]"]
+        time_s = row["time_to_goal"]
         jobs.append({"folder": str(summary.parent), "weights": cfg["planner"]["weights"], "method": method,
-                     "success": row["Success %"], "time": time_s if time_s == time_s else math.inf})
+                     "success": row["success"], "time": time_s if time_s == time_s else math.inf})
     return sorted(jobs, key=lambda j: (-j["success"], j["time"]))
 
 

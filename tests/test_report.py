@@ -104,7 +104,11 @@ def test_average_row_is_the_mean_of_episode_cells_with_an_interval(report):
     for row in (sfw, dwa):
         for title in ("Success %", "PL [m]", "intimate %"):
             assert float(row[f"{title} ci_low"]) <= float(row[title]) <= float(row[f"{title} ci_high"])
-    assert summary["average"]["sfw"]["PL [m]"] == pytest.approx(6.75)
+    assert summary["average"]["sfw"]["path_length"] == pytest.approx(6.75)
+    # summary.json is keyed by metric names; the display titles are a separate map
+    assert summary["columns"]["success"] == "Success %" and "Success %" not in summary["average"]["sfw"]
+    lo, hi = summary["average_ci"]["sfw"]["path_length"]
+    assert lo <= 6.75 <= hi
     assert summary["methods"] == ["sfw", "dwa"] and summary["episodes"] == ["crossing", "passing"]
 
 
@@ -128,7 +132,7 @@ def _job(root, name, weights, success, time_s):
     folder = root / name
     (folder / ".hydra").mkdir(parents=True)
     (folder / ".hydra" / "config.yaml").write_text(yaml.safe_dump({"planner": {"weights": weights}}))
-    row = {"Success %": success, "Time [s]": time_s}
+    row = {"success": success, "time_to_goal": time_s}
     (folder / "summary.json").write_text(json.dumps({"average": {"sfw": row}}))
 
 
@@ -224,11 +228,11 @@ def test_several_policies_get_a_row_over_seeds(tmp_path):
     res[0].methods = ["sfw_sac@0" if m == "sfw" else "sfw_sac@1" for m in res[0].methods]
     cfg = SimpleNamespace(suite_name="hand", runs=3, n_boot=200, seed=0, plots=False, plot_episodes=None)
     summary = write_report(cfg, res, tmp_path, elapsed=1.0)
-    m, lo, hi = summary["seeds"]["sfw_sac (2 seeds)"]["Success %"]
+    m, lo, hi = summary["seeds"]["sfw_sac (2 seeds)"]["success"]
     # half width 105.9: a rate's interval is cut at [0, 100]
     assert m == pytest.approx(125 / 3) and lo == 0.0 and hi == 100.0
     # path length (not a rate): seed averages 6.75 and 4.25, mean 5.5, half width 12.706 * 1.7678 / sqrt(2)
-    m, lo, hi = summary["seeds"]["sfw_sac (2 seeds)"]["PL [m]"]
+    m, lo, hi = summary["seeds"]["sfw_sac (2 seeds)"]["path_length"]
     half = 12.706 * math.sqrt((6.75 - 5.5) ** 2 + (4.25 - 5.5) ** 2) / math.sqrt(2)
     assert m == pytest.approx(5.5) and lo == pytest.approx(5.5 - half) and hi == pytest.approx(5.5 + half)
     table = {r["method"]: r for r in csv.DictReader(open(tmp_path / "table.csv")) if r["episode"] == "average"}
