@@ -33,6 +33,13 @@ def save_checkpoint(folder: Path, state: dict, config_yaml: str, frames: int, na
     return final
 
 
+def resolve_checkpoint(path: str | Path) -> Path:
+    """What a user may name a checkpoint by -> what ``load_checkpoint`` reads: a training run folder ->
+    its ``checkpoints/`` folder; a ``checkpoints/`` folder or a ``.pt`` file stays as it is."""
+    p = Path(path)
+    return p / "checkpoints" if p.is_dir() and (p / "checkpoints").is_dir() else p
+
+
 def load_checkpoint(path: Path) -> dict:
     """The ``state`` dict of a checkpoint file, or of ``<folder>/latest.pt`` for a folder."""
     path = Path(path)

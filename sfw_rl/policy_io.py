@@ -11,7 +11,7 @@ from torchrl.data import Bounded
 
 from sfw_rl.agent.algorithms import make_policy_actor
 from sfw_rl.agent.config import ALGORITHMS, AgentConfig
-from sfw_rl.checkpoint import CheckpointError, load_checkpoint
+from sfw_rl.checkpoint import CheckpointError, load_checkpoint, resolve_checkpoint
 from sfw_rl.envs.observation import observation_size
 
 # the env settings an actor's observation depends on: an evaluation must build its env with the values the
@@ -27,9 +27,7 @@ def load_policy(path: str | Path, device: str = "cpu") -> TensorDictModuleBase:
 
 def load_policy_and_config(path: str | Path, device: str = "cpu") -> tuple[TensorDictModuleBase, dict]:
     """The actor of a checkpoint and the training config it was saved with (a plain dict)."""
-    p = Path(path)
-    if p.is_dir() and (p / "checkpoints").is_dir():
-        p = p / "checkpoints"
+    p = resolve_checkpoint(path)
     state = load_checkpoint(p)
     try:
         cfg = yaml.safe_load(state["_config"]) or {}

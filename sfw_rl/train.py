@@ -34,7 +34,7 @@ from tqdm import tqdm
 
 from sfw_rl.agent.algorithms import make_algorithm
 from sfw_rl.agent.replay import MemmapReplay, ReplayBufferError
-from sfw_rl.checkpoint import BEST, CheckpointError, load_checkpoint, save_checkpoint
+from sfw_rl.checkpoint import BEST, CheckpointError, load_checkpoint, resolve_checkpoint, save_checkpoint
 from sfw_rl.config import TrainConfig, register, validate_train
 from sfw_rl.envs.rollout import constant_weights, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
@@ -288,7 +288,7 @@ class Trainer:
         return True
 
     def restore(self, run: Path) -> None:
-        folder = run / "checkpoints" if (run / "checkpoints").is_dir() else run
+        folder = resolve_checkpoint(run)
         state = load_checkpoint(folder)
         algorithm = state.get("algorithm", "sac")
         if algorithm != self.cfg.agent.algorithm:
@@ -424,8 +424,7 @@ def main(dcfg: DictConfig) -> None:
         cfg: TrainConfig = OmegaConf.to_object(dcfg)  # type: ignore[assignment]
         validate_train(cfg)
         if cfg.resume:  # a corrupt or missing checkpoint is refused before anything is built or written
-            resume = Path(cfg.resume)
-            load_checkpoint(resume / "checkpoints" if (resume / "checkpoints").is_dir() else resume)
+            load_checkpoint(resolve_checkpoint(cfg.resume))
     except (ValueError, CheckpointError) as e:
         discard_run_dir(run_dir)
         print(f"config error: {e}", file=sys.stderr)

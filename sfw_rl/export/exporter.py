@@ -22,7 +22,7 @@ import torch
 import yaml
 from torch import Tensor, nn
 
-from sfw_rl.checkpoint import CheckpointError, load_checkpoint
+from sfw_rl.checkpoint import CheckpointError, load_checkpoint, resolve_checkpoint
 from sfw_rl.constants import DWA_WEIGHTS, SFW_WEIGHTS, STATIC_BEST_WEIGHTS
 from sfw_rl.envs.config import WEIGHT_NAMES, EnvConfig, WeightsConfig
 from sfw_rl.envs.observation import MotionScale, normalise, observation_size
@@ -240,7 +240,7 @@ def export(cfg: ExportConfig, out_dir: Path) -> dict:
     (files, the parity check's max abs difference)."""
     cfg.validate()
     actor = load_policy(cfg.checkpoint)
-    state = load_checkpoint(_checkpoint_file(cfg.checkpoint))
+    state = load_checkpoint(resolve_checkpoint(cfg.checkpoint))
     spec = ObservationSpec.from_config(yaml.safe_load(state.get("_config") or "") or {})
     model = DeterministicActor(_loc_net(actor), spec).eval()
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -276,10 +276,6 @@ def export(cfg: ExportConfig, out_dir: Path) -> dict:
         summary["max_abs_diff"] = parity(actor, out_dir / "policy.json", spec, cfg.check)
     return summary
 
-
-def _checkpoint_file(path: str | Path) -> Path:
-    p = Path(path)
-    return p / "checkpoints" if p.is_dir() and (p / "checkpoints").is_dir() else p
 
 
 def torch_weights(actor: nn.Module, observations: Tensor, spec: ObservationSpec) -> Tensor:
