@@ -1,4 +1,4 @@
-# Root config of `python -m sfw_rl.evaluate`, typed by sfw_rl/evaluate.py:EvaluateConfig.
+# Root config of `python -m sfw_rl.evaluate`, typed by sfw_rl/config.py:EvaluateConfig.
 #   python -m sfw_rl.evaluate planner=sfw scenario=crossing
 #   python -m sfw_rl.evaluate suite=paper methods=[dwa,sfw,sfw_sac] checkpoint=<run folder> runs=10
 defaults:

@@ -93,9 +93,9 @@ def test_config_validation_names_the_field():
 
 
 def test_yaml_configs_match_schema():
-    """sfw.yaml uses exactly the schema's keys and equals its defaults; dwa.yaml holds only what differs
-    (name and the social weight 0) and composes to sfw otherwise."""
-    assert set(OmegaConf.load(CONF / "sfw.yaml")) == set(PlannerConfig.__dataclass_fields__)
+    """Defaults live in the schema: sfw.yaml holds nothing (the SFW planner is the default), dwa.yaml only
+    what differs (name and the social weight 0) and composes to sfw otherwise."""
+    assert len(OmegaConf.load(CONF / "sfw.yaml")) == 0
     assert set(OmegaConf.load(CONF / "dwa.yaml")) == {"defaults", "name", "weights"}
     register()
     composed = {}

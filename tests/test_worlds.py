@@ -239,7 +239,7 @@ def test_config_group_files():
             (parent,) = data.pop("defaults")
             files[name] = OmegaConf.to_container(OmegaConf.merge(files[parent], data))
     typed = {name: scenario_config(data) for name, data in files.items()}  # unknown keys would fail here
-    assert typed["train"] == ScenarioConfig(), "train.yaml should spell out the schema's defaults"
+    assert typed["train"] == ScenarioConfig() and files["train"] == {}, "defaults live in the schema, not train.yaml"
     assert [(e.world, e.scenario) for e in typed["paper"].episodes] == list(PAPER_EPISODES)
     assert typed["validation"] == replace(ScenarioConfig(), num_scenarios=64, seed=1, include_world_scenarios=False)
     groups = resolve_scenarios(typed["paper"])

@@ -1,8 +1,9 @@
 """Structured configuration of the SFW planner (Hydra schema of the ``planner`` group).
 
 Defaults are the paper's controller parameters and, where the paper is silent, the official planner
-and nav2 configuration; docs/planner.md lists them and every departure. ``conf/planner/sfw.yaml`` lists
-every key; ``conf/planner/dwa.yaml`` is sfw plus its two differences (the name, the social weight 0).
+and nav2 configuration; docs/planner.md lists them and every departure. They live here only:
+``conf/planner/sfw.yaml`` is empty (the SFW planner is the default) and ``conf/planner/dwa.yaml`` holds its
+two differences (the name, the social weight 0).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
     list                                   every world in worlds/ and its scenarios, with descriptions
     show WORLD [SCENARIO] [--out FILE]     PNG of one scenario, or of all the world's scenarios in a grid
     show-all [--out-dir DIR]               PNGs of the paper's 12 test episodes and of both paper worlds
-    sample [--n N] [--seed S] [--out FILE] PNG of N generated training scenarios (conf/scenario/train.yaml)
+    sample [--n N] [--seed S] [--out FILE] PNG of N generated training scenarios (scenario=train, the default)
     import-map MAP.yaml --out WORLD.yaml [--scenarios FILE] [--name N] [--tolerance CELLS]
                                            a ROS map_server map (YAML + PGM/PNG) as a world file
     export-map WORLD --out MAP.yaml [--resolution M]
@@ -91,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     show_all.add_argument("--out-dir", type=Path, default=DEFAULT_OUT_DIR, help="folder for the PNGs")
     for p in (show, show_all):
         p.add_argument("--dpi", type=int, default=110, help="picture resolution (80: about half the file size)")
-    sample = sub.add_parser("sample", help="render generated training scenarios (conf/scenario/train.yaml)")
+    sample = sub.add_parser("sample", help="render generated training scenarios (scenario=train, the default)")
     sample.add_argument("--n", type=int, default=9, help="how many scenarios")
     sample.add_argument("--seed", type=int, default=0)
     sample.add_argument("--out", type=Path, default=DEFAULT_OUT_DIR / "generated.png", help="PNG to write")
