@@ -177,3 +177,13 @@ def test_planner_rate_must_divide_agent_step():
     parts = EnvParts(world=load_world("default"), env=EnvConfig(batch_size=1, agent_period=0.55))
     with pytest.raises(ValueError, match="env.agent_period"):
         SFWEnv(parts)
+
+
+def test_the_env_leaves_its_callers_config_alone():
+    """The env seeds its simulator from ``parts.seed`` on a copy of ``parts.sim``: two envs built from one
+    config with different seeds neither change it nor share their draws."""
+    parts = EnvParts(world=load_world("default"), env=EnvConfig(batch_size=2), seed=7)
+    before = parts.sim.seed
+    a = SFWEnv(parts)
+    b = SFWEnv(EnvParts(world=parts.world, sim=parts.sim, env=parts.env, seed=8))
+    assert parts.sim.seed == before and (a.sim.cfg.seed, b.sim.cfg.seed) == (7, 8)

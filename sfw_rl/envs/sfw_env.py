@@ -62,8 +62,7 @@ class SFWEnv(EnvBase):
         cfg.validate(parts.sim.dt, parts.planner.rate_hz)
         super().__init__(device=device, batch_size=torch.Size([cfg.batch_size]))
         self.parts = parts
-        sim_cfg = parts.sim
-        sim_cfg.seed = parts.seed
+        sim_cfg = replace(parts.sim, seed=parts.seed)  # a copy: the caller's config stays as it was
         self.sim = Simulator(parts.world, sim_cfg, cfg.batch_size, parts.scenarios, device)
         self.planner = SFWPlanner(with_sim_margins(parts.planner, sim_cfg), self.sim.wt)
         self.recovery = Recovery(parts.planner, cfg.batch_size, device)
