@@ -32,7 +32,8 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from sfw_rl.sim.sfm import SFMParams, robot_interaction, wrap_angle
+from sfw_rl.sim.geometry import wrap_angle
+from sfw_rl.sim.sfm import SFMParams, robot_interaction
 
 CONTACT_DISTANCE = 0.02  # m; HuNavSim's robot-person collision threshold on the radius-corrected gap
 # proxemics band edges on d_k (Hall's spaces as used by HuNavSim): intimate | personal | social | public

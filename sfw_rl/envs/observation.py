@@ -17,7 +17,7 @@ from typing import NamedTuple
 import torch
 from torch import Tensor
 
-from sfw_rl.sim.sfm import wrap_angle
+from sfw_rl.sim.geometry import wrap_angle
 
 OBS_SIZE = 59  # the paper's layout; + MOTION_SIZE with the motion features
 MOTION_SIZE = 3

@@ -7,7 +7,7 @@ import math
 import torch
 from torch import Tensor
 
-from sfw_rl.sim.sfm import wrap_angle
+from sfw_rl.sim.geometry import wrap_angle
 
 from .config import RewardConfig
 

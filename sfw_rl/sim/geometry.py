@@ -6,8 +6,15 @@ Segments are ``[S, 4]`` rows (x0, y0, x1, y1), circles ``[..., K, 3]`` rows (cx,
 
 from __future__ import annotations
 
+import math
+
 import torch
 from torch import Tensor
+
+
+def wrap_angle(a: Tensor) -> Tensor:
+    """Wrap angles to [-pi, pi) (the SFM, the observation, the reward and the metrics all compare headings)."""
+    return torch.remainder(a + math.pi, 2 * math.pi) - math.pi
 
 
 def nearest_on_segments(points: Tensor, segments: Tensor) -> Tensor:

@@ -9,11 +9,12 @@ Python. Formulas: lightsfm's conventions (docs/planner.md).
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 
 import torch
 from torch import Tensor
+
+from .geometry import wrap_angle
 
 OBSTACLE_MODES = ("sum", "mean", "nearest")
 _TINY = 1e-9
@@ -49,11 +50,6 @@ class SFMParams:
 def _norm(x: Tensor, dim: int = -1, keepdim: bool = False) -> Tensor:
     # sqrt of (sum + tiny) keeps gradients and values finite for coincident points
     return torch.sqrt((x * x).sum(dim, keepdim=keepdim) + _TINY * _TINY)
-
-
-def wrap_angle(a: Tensor) -> Tensor:
-    """Wrap to (-pi, pi]."""
-    return torch.remainder(a + math.pi, 2 * math.pi) - math.pi
 
 
 def goal_force_xy(px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, gx: Tensor, gy: Tensor,
