@@ -15,6 +15,7 @@ import numpy as np  # noqa: E402
 from sfw_rl.metrics import PROXEMICS_BANDS  # noqa: E402
 from sfw_rl.sim.world import load_world  # noqa: E402
 from sfw_rl.worlds.generator import world_file  # noqa: E402
+from sfw_rl.worlds.render import draw_map  # noqa: E402
 
 if TYPE_CHECKING:
     from sfw_rl.evaluate import WorldResult
@@ -56,17 +57,16 @@ def trajectory_plots(results: list[WorldResult], episodes: list[str], out_dir: P
             for ax, me in zip(axes[0], methods, strict=True):
                 i = next(j for j in rows if res.methods[j] == me)
                 _panel(ax, world, tr, valid[:, i], i, res.batch.goal[i].cpu().numpy(),
-                       f"{ep} {me}: {'success' if res.batch.success[i] else 'fail'}")
+                       f"{ep} {me}: {'success' if res.batch.success[i] else 'fail'}", res.batch.robot_radius)
             fig.tight_layout()
             fig.savefig(out_dir / f"traj_{ep}.png", dpi=110)
             plt.close(fig)
 
 
-def _panel(ax, world, tr: dict, valid: np.ndarray, i: int, goal: np.ndarray, title: str) -> None:
-    for x0, y0, x1, y1 in world.segments:
-        ax.plot([x0, x1], [y0, y1], color="black", lw=1.2)
-    for cx, cy, r in world.circles:
-        ax.add_patch(plt.Circle((cx, cy), r, color="gray"))
+def _panel(ax, world, tr: dict, valid: np.ndarray, i: int, goal: np.ndarray, title: str,
+           robot_radius: float) -> None:
+    draw_map(ax, world)  # the world as the world pictures draw it; the limits follow the episode below
+    ax.grid(False)
     steps = np.nonzero(valid)[0]
     pose = tr["pose"][steps, i]
     n = len(steps)
@@ -80,7 +80,7 @@ def _panel(ax, world, tr: dict, valid: np.ndarray, i: int, goal: np.ndarray, tit
                        c=[(0.1, 0.3, 0.9, a) for a in alpha[mask[:, p]]], s=4)
     ax.plot(*goal, marker="x", color="green", markersize=10, mew=3)
     if n:
-        ax.add_patch(plt.Circle(pose[-1, :2], 0.4, fill=False, color=(0.85, 0.1, 0.1)))
+        ax.add_patch(plt.Circle(pose[-1, :2], robot_radius, fill=False, color=(0.85, 0.1, 0.1)))
     span = np.concatenate([pose[:, :2], goal[None]], 0) if n else goal[None]
     lo, hi = span.min(0) - 2.5, span.max(0) + 2.5
     size = max(hi - lo)

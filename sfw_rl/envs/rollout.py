@@ -11,6 +11,8 @@ from tensordict import TensorDictBase
 from torchrl.envs.utils import step_mdp
 from tqdm import tqdm
 
+from sfw_rl.sim.world import DEFAULT_ROBOT_RADIUS
+
 from .sfw_env import SFWEnv
 
 WeightPolicy = Callable[[TensorDictBase], torch.Tensor]
@@ -31,6 +33,7 @@ class EpisodeBatch:
     time_limit: torch.Tensor
     paths: list
     people_radius: torch.Tensor | None = None  # [B,P]
+    robot_radius: float = DEFAULT_ROBOT_RADIUS  # m, the simulated robot's (plots draw it)
 
     def select(self, rows: torch.Tensor) -> EpisodeBatch:
         """The episodes of ``rows`` [N] (indices), in that order."""
@@ -40,7 +43,8 @@ class EpisodeBatch:
                             episode_return=self.episode_return[r], time=self.time[r],
                             trace={k: v[:, r.to(v.device)] for k, v in self.trace.items()}, goal=self.goal[r],
                             time_limit=self.time_limit[r], paths=[self.paths[i] for i in rows.tolist()],
-                            people_radius=None if self.people_radius is None else self.people_radius[r])
+                            people_radius=None if self.people_radius is None else self.people_radius[r],
+                            robot_radius=self.robot_radius)
 
     @property
     def valid(self) -> torch.Tensor:
@@ -104,4 +108,5 @@ def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_
     trace = {k: torch.stack([s[k] for s in env.trace]) for k in env.trace[0]} if env.trace else {}
     return EpisodeBatch(scenario=scenario.clone(), success=out["success"].bool(), collision=out["collision"].bool(),
                         timeout=out["timeout"].bool(), episode_return=out["return"], time=out["time"], trace=trace,
-                        goal=goal, time_limit=time_limit, paths=paths, people_radius=st.ped_radius.clone())
+                        goal=goal, time_limit=time_limit, paths=paths, people_radius=st.ped_radius.clone(),
+                        robot_radius=float(env.parts.sim.robot.radius))
