@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 from hydra.core.config_store import ConfigStore
 
-from sfw_rl.agent.config import AgentConfig, CollectorConfig, LoggerConfig
+from sfw_rl.agent.config import AgentConfig
 from sfw_rl.baselines import StallRuleConfig, default_oracle_grid
 from sfw_rl.constants import STATIC_BEST_WEIGHTS
 from sfw_rl.envs.config import EnvConfig, RewardConfig, WeightsConfig
@@ -67,6 +67,36 @@ class TaskConfig:
 
 # what the in-training evaluation logs (train.Trainer._held_out with prefix "eval"): best_metric picks from these
 EVAL_KEYS = ("eval/success", "eval/collision", "eval/return")
+
+
+COLLECTOR_KINDS = ("single", "parallel_env", "multi_sync", "multi_async")
+LOGGER_BACKENDS = ("csv", "tensorboard", "none")
+
+
+@dataclass
+class CollectorConfig:
+    kind: str = "multi_sync"  # single | parallel_env | multi_sync | multi_async (conf/train.yaml picks the group)
+    frames_per_batch: int = 256
+    total_frames: int = 100_000
+    workers: int = 2  # for parallel_env / multi_* kinds
+
+    def validate(self) -> None:
+        if self.kind not in COLLECTOR_KINDS:
+            raise ValueError(f"collector.kind: expected one of {COLLECTOR_KINDS}, got {self.kind!r}")
+        if self.frames_per_batch <= 0 or self.total_frames <= 0:
+            raise ValueError("collector.frames_per_batch and collector.total_frames must be > 0")
+
+
+@dataclass
+class LoggerConfig:
+    backend: str = "csv"  # csv | tensorboard | none
+    progress: bool = True  # tqdm progress bar
+    # without the bar (logs under nohup, CI): one plain status line every this many frames (0 = none)
+    print_every_frames: int = 10_000
+
+    def validate(self) -> None:
+        if self.backend not in LOGGER_BACKENDS:
+            raise ValueError(f"logger.backend: expected one of {LOGGER_BACKENDS}, got {self.backend!r}")
 
 
 @dataclass

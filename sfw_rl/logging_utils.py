@@ -6,7 +6,7 @@ from pathlib import Path
 
 from torchrl.record.loggers import get_logger
 
-from sfw_rl.agent.config import LoggerConfig
+from sfw_rl.config import LoggerConfig
 
 
 class RunLogger:

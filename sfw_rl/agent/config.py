@@ -1,11 +1,9 @@
-"""Schemas of the agent (sac, td3, ppo), collector and logger config groups."""
+"""Schema of the agent config group: the algorithm (sac, td3, ppo) and its settings."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-COLLECTOR_KINDS = ("single", "parallel_env", "multi_sync", "multi_async")
-LOGGER_BACKENDS = ("csv", "tensorboard", "none")
 ALGORITHMS = ("sac", "td3", "ppo")
 
 
@@ -107,29 +105,3 @@ class AgentConfig:
                 raise ValueError("agent.ppo.epochs / agent.ppo.minibatch_size: must be >= 1")
             if p.entropy_coef < 0 or p.critic_coef < 0:
                 raise ValueError("agent.ppo.entropy_coef / agent.ppo.critic_coef: must be >= 0")
-
-
-@dataclass
-class CollectorConfig:
-    kind: str = "multi_sync"  # single | parallel_env | multi_sync | multi_async (conf/train.yaml picks the group)
-    frames_per_batch: int = 256
-    total_frames: int = 100_000
-    workers: int = 2  # for parallel_env / multi_* kinds
-
-    def validate(self) -> None:
-        if self.kind not in COLLECTOR_KINDS:
-            raise ValueError(f"collector.kind: expected one of {COLLECTOR_KINDS}, got {self.kind!r}")
-        if self.frames_per_batch <= 0 or self.total_frames <= 0:
-            raise ValueError("collector.frames_per_batch and collector.total_frames must be > 0")
-
-
-@dataclass
-class LoggerConfig:
-    backend: str = "csv"  # csv | tensorboard | none
-    progress: bool = True  # tqdm progress bar
-    # without the bar (logs under nohup, CI): one plain status line every this many frames (0 = none)
-    print_every_frames: int = 10_000
-
-    def validate(self) -> None:
-        if self.backend not in LOGGER_BACKENDS:
-            raise ValueError(f"logger.backend: expected one of {LOGGER_BACKENDS}, got {self.backend!r}")
