@@ -19,7 +19,7 @@ from sfw_rl.constants import STATIC_BEST_WEIGHTS
 from sfw_rl.envs.config import EnvConfig, RewardConfig, WeightsConfig
 from sfw_rl.planner.config import PlannerConfig
 from sfw_rl.sim.config import SimConfig
-from sfw_rl.worlds.generator import EpisodeRef, ScenarioConfig
+from sfw_rl.worlds.config import EpisodeRef, ScenarioConfig
 
 
 @dataclass

@@ -39,7 +39,8 @@ from sfw_rl.config import TrainConfig, register, validate_train
 from sfw_rl.envs.rollout import constant_weights, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
 from sfw_rl.logging_utils import make_logger
-from sfw_rl.worlds.generator import ScenarioConfig, resolve_scenarios
+from sfw_rl.worlds.config import ScenarioConfig
+from sfw_rl.worlds.generator import resolve_scenarios
 
 register()
 

@@ -11,7 +11,7 @@ import torch
 from sfw_rl.baselines import StallRule, StallRuleConfig, default_oracle_grid, oracle_choice
 from sfw_rl.constants import DWA_WEIGHTS, SFW_WEIGHTS, STATIC_BEST_WEIGHTS
 from sfw_rl.evaluate import EvaluateConfig, adopt_policy_observation, main_impl
-from sfw_rl.worlds.generator import ScenarioConfig
+from sfw_rl.worlds.config import ScenarioConfig
 
 
 class FakeEnv:

@@ -8,7 +8,8 @@ import torch
 
 from sfw_rl.evaluate import EvaluateConfig, adopt_policy_observation, evaluate_world
 from sfw_rl.policy_io import load_policy_and_config
-from sfw_rl.worlds.generator import EpisodeRef, ScenarioConfig, resolve_scenarios
+from sfw_rl.worlds.config import EpisodeRef, ScenarioConfig
+from sfw_rl.worlds.generator import resolve_scenarios
 
 MODEL = Path(__file__).resolve().parents[1] / "models" / "sfw_sac_default" / "best.pt"
 

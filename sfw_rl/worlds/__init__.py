@@ -4,14 +4,10 @@ scenarios for the first world, the ``scenario`` config group's schema, and PNG r
 ``python -m sfw_rl.worlds --help`` lists, renders and checks them; ``docs/worlds.md`` describes them.
 """
 
+from .config import EpisodeRef, GeneratorConfig, PatternWeights, RandomisationConfig, ScenarioConfig
 from .crowd import CrowdConfig, CrowdGenerator
 from .generator import (
     PAPER_EPISODES,
-    EpisodeRef,
-    GeneratorConfig,
-    PatternWeights,
-    RandomisationConfig,
-    ScenarioConfig,
     ScenarioGenerator,
     holdout_conflict,
     resolve_scenarios,
