@@ -319,6 +319,19 @@ class Trainer:
 
     # -------------------------------------------------------------- loop
 
+    def start_evaluations(self) -> dict[str, float]:
+        """Before the loop: the static weights on the held-out set (``evaluation.baseline``) and, for a new
+        run, the untrained actor as frame 0 of the learning curve (``evaluation.at_start``)."""
+        cfg = self.cfg.evaluation
+        baseline = self.baseline() if cfg.baseline else {}
+        if baseline:
+            self.logger.log(baseline, self.frames)
+        if cfg.at_start and self.frames == 0:
+            start_eval = self.evaluate()
+            self.logger.log(start_eval, 0)
+            self.history.append({"frames": 0, **start_eval})
+        return baseline
+
     def run(self) -> dict:
         cfg = self.cfg
         if cfg.resume:
@@ -327,58 +340,33 @@ class Trainer:
         if remaining <= 0:
             print(f"nothing to do: {self.frames} frames already trained")
             return {}
-        baseline = self.baseline() if cfg.evaluation.baseline else {}
-        if baseline:
-            self.logger.log(baseline, self.frames)
-        if cfg.evaluation.at_start and self.frames == 0:
-            start_eval = self.evaluate()
-            self.logger.log(start_eval, 0)
-            self.history.append({"frames": 0, **start_eval})
+        baseline = self.start_evaluations()
         collector = make_collector(cfg, self.parts, self.policy, remaining)
-        next_eval = (self.frames // cfg.evaluation.every_frames + 1) * cfg.evaluation.every_frames
-        next_ckpt = (self.frames // cfg.checkpoint_every_frames + 1) * cfg.checkpoint_every_frames
-        every = cfg.logger.print_every_frames
-        next_print = (self.frames // every + 1) * every if every > 0 and not cfg.logger.progress else None
-        bar = tqdm(total=cfg.collector.total_frames, initial=self.frames, disable=not cfg.logger.progress,
-                   unit="frame", dynamic_ncols=True, file=sys.stdout)
+        evals, ckpts = Every(cfg.evaluation.every_frames, self.frames), Every(cfg.checkpoint_every_frames, self.frames)
+        progress = Progress(cfg, self.frames)
+        recent = RecentSuccess()
         start, last_eval = time.perf_counter(), {}
-        ep_success: list[float] = []
         stop = StopFlag()
         try:
             for batch in collector:
                 self.frames += batch.numel()
                 self.algo.set_frames(self.frames)
                 logs = self.learn(batch, collector.update_policy_weights_)
-                done = batch.get(("next", "done")).squeeze(-1)  # [*rows, time]
-                if done.any():
-                    ep_success += batch.get(("next", "info", "success"))[done].squeeze(-1).tolist()
-                    ep_success = ep_success[-100:]
-                fps = (self.frames) / max(time.perf_counter() - start, 1e-9)
-                logs.update({"train/reward": batch.get(("next", "reward")).mean().item(), "train/fps": fps,
-                             "train/elapsed_s": time.perf_counter() - start,
-                             "train/random_prob": self.algo.exploration, "train/updates": self.updates})
-                if ep_success:
-                    logs["train/success"] = sum(ep_success) / len(ep_success)
-                if self.frames >= next_eval:
+                recent.add(batch)
+                logs.update(self.train_stats(batch, recent, time.perf_counter() - start))
+                if evals.due(self.frames):
                     last_eval = self.evaluate()
                     logs.update(last_eval)
                     self.consider_best(last_eval)
-                    next_eval += cfg.evaluation.every_frames
                 self.logger.log(logs, self.frames)
                 self.history.append({"frames": self.frames, **logs})
-                bar.update(batch.numel())
-                bar.set_postfix(fps=f"{fps:.0f}", success=f"{logs.get('train/success', 0):.2f}",
-                                eval=f"{last_eval.get('eval/success', float('nan')):.2f}")
-                if next_print is not None and self.frames >= next_print:
-                    print(status_line(self.frames, cfg.collector.total_frames, logs, last_eval), flush=True)
-                    next_print += every
-                if self.frames >= next_ckpt:
+                progress.update(self.frames, batch.numel(), logs, last_eval)
+                if ckpts.due(self.frames):
                     self.save()
-                    next_ckpt += cfg.checkpoint_every_frames
                 if stop.signum is not None:
                     break
         finally:
-            bar.close()
+            progress.close()
             collector.shutdown()
             stop.restore()
         if stop.signum is not None:
@@ -396,6 +384,67 @@ class Trainer:
                    "logs": str(self.logger.path), "wall_s": time.perf_counter() - start, **baseline, **final}
         (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
         return summary
+
+    def train_stats(self, batch, recent: RecentSuccess, elapsed: float) -> dict[str, float]:
+        """What the training loop logs for each batch besides the losses."""
+        stats = {"train/reward": batch.get(("next", "reward")).mean().item(),
+                 "train/fps": self.frames / max(elapsed, 1e-9), "train/elapsed_s": elapsed,
+                 "train/random_prob": self.algo.exploration, "train/updates": self.updates}
+        if recent.values:
+            stats["train/success"] = recent.mean()
+        return stats
+
+
+class Every:
+    """Due once each time the frame count reaches the next multiple of ``period`` after ``frames``."""
+
+    def __init__(self, period: int, frames: int):
+        self.period = period
+        self.next = (frames // period + 1) * period if period > 0 else None
+
+    def due(self, frames: int) -> bool:
+        if self.next is None or frames < self.next:
+            return False
+        self.next += self.period
+        return True
+
+
+class RecentSuccess:
+    """Success of the last ``n`` training episodes that ended (the collectors' auto-reset episodes)."""
+
+    def __init__(self, n: int = 100):
+        self.n = n
+        self.values: list[float] = []
+
+    def add(self, batch) -> None:
+        done = batch.get(("next", "done")).squeeze(-1)  # [*rows, time]
+        if done.any():
+            self.values = (self.values + batch.get(("next", "info", "success"))[done].squeeze(-1).tolist())[-self.n:]
+
+    def mean(self) -> float:
+        return sum(self.values) / len(self.values)
+
+
+class Progress:
+    """A tqdm bar for a terminal (``logger.progress``), or one plain status line every
+    ``logger.print_every_frames`` frames for a log file."""
+
+    def __init__(self, cfg: TrainConfig, frames: int):
+        self.total = cfg.collector.total_frames
+        self.bar = tqdm(total=self.total, initial=frames, disable=not cfg.logger.progress, unit="frame",
+                        dynamic_ncols=True, file=sys.stdout)
+        every = cfg.logger.print_every_frames
+        self.lines = Every(every, frames) if every > 0 and not cfg.logger.progress else None
+
+    def update(self, frames: int, n: int, logs: dict[str, float], last_eval: dict[str, float]) -> None:
+        self.bar.update(n)
+        self.bar.set_postfix(fps=f"{logs.get('train/fps', 0):.0f}", success=f"{logs.get('train/success', 0):.2f}",
+                             eval=f"{last_eval.get('eval/success', float('nan')):.2f}")
+        if self.lines is not None and self.lines.due(frames):
+            print(status_line(frames, self.total, logs, last_eval), flush=True)
+
+    def close(self) -> None:
+        self.bar.close()
 
 
 def status_line(frames: int, total: int, logs: dict[str, float], last_eval: dict[str, float]) -> str:
