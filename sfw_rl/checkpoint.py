@@ -41,7 +41,8 @@ def resolve_checkpoint(path: str | Path) -> Path:
 
 
 def load_checkpoint(path: Path) -> dict:
-    """The ``state`` dict of a checkpoint file, or of ``<folder>/latest.pt`` for a folder."""
+    """The ``state`` dict of a checkpoint file, or of ``<folder>/latest.pt`` for a folder, plus the payload's
+    ``_config`` (YAML), ``_frames`` and the file's ``_path``."""
     path = Path(path)
     if path.is_dir():
         path = path / LATEST
@@ -54,4 +55,5 @@ def load_checkpoint(path: Path) -> dict:
                               f"{str(e).splitlines()[0][:120]})") from None
     if not isinstance(payload, dict) or payload.get("format") != 1 or "state" not in payload:
         raise CheckpointError(f"{path}: not an sfw_rl checkpoint (missing format/state)")
-    return payload["state"] | {"_config": payload.get("config", ""), "_path": str(path)}
+    return payload["state"] | {"_config": payload.get("config", ""), "_path": str(path),
+                               "_frames": payload.get("frames")}

@@ -257,15 +257,15 @@ class Trainer:
         checkpoint whose buffer state can be rebuilt exactly. Cost: one interval's rows, not the buffer."""
         folder = self.run_dir / "checkpoints"
         folder.mkdir(parents=True, exist_ok=True)
-        if self.buffer is None:
-            path = save_checkpoint(folder, self.state(), self.config_yaml(), self.frames)
-            tqdm.write(f"checkpoint at {self.frames} frames: {path}")
-            return path
-        meta = self.buffer.save(str(self.frames))
-        state = self.state() | {"buffer": meta, "buffer_size": len(self.buffer)}
+        state, held = self.state(), ""
+        if self.buffer is not None:
+            meta = self.buffer.save(str(self.frames))
+            state |= {"buffer": meta, "buffer_size": len(self.buffer)}
+            held = f" ({len(self.buffer)} transitions)"
         path = save_checkpoint(folder, state, self.config_yaml(), self.frames)
-        self.buffer.drop_old_undo(meta["undo"])
-        tqdm.write(f"checkpoint at {self.frames} frames ({len(self.buffer)} transitions): {path}")
+        if self.buffer is not None:
+            self.buffer.drop_old_undo(meta["undo"])
+        tqdm.write(f"checkpoint at {self.frames} frames{held}: {path}")
         return path
 
     def config_yaml(self) -> str:

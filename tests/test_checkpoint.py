@@ -24,10 +24,10 @@ def test_payload_on_disk_and_what_loading_returns(tmp_path):
     assert raw["frames"] == 123 and raw["format"] == 1 and raw["config"] == "agent: {hidden: [4]}\n"
     for where in (tmp_path, path):
         loaded = load_checkpoint(where)
-        assert set(loaded) == {"actor", "frames_done", "_config", "_path"}
+        assert set(loaded) == {"actor", "frames_done", "_config", "_path", "_frames"}
         assert torch.equal(loaded["actor"]["w"], torch.arange(3.0)) and loaded["frames_done"] == 7
         assert loaded["_config"] == "agent: {hidden: [4]}\n"
-        assert loaded["_path"] == str(path)
+        assert loaded["_path"] == str(path) and loaded["_frames"] == 123
 
 
 def test_a_second_save_replaces_the_first(tmp_path):
@@ -39,7 +39,7 @@ def test_a_second_save_replaces_the_first(tmp_path):
 
 def test_a_payload_without_config_loads_with_an_empty_config(tmp_path):
     torch.save({"state": {"x": 1}, "frames": 0, "format": 1}, tmp_path / "latest.pt")
-    assert load_checkpoint(tmp_path) == {"x": 1, "_config": "", "_path": str(tmp_path / "latest.pt")}
+    assert load_checkpoint(tmp_path) == {"x": 1, "_config": "", "_path": str(tmp_path / "latest.pt"), "_frames": 0}
 
 
 def _expected_unreadable(path) -> str:

@@ -73,6 +73,7 @@ def test_sidecar_layout_and_nav2_fragments(run, tmp_path):
                                                       "FollowPath.social_weight"]
     assert [w["low"] for w in meta["weights"]] == W.low and [w["high"] for w in meta["weights"]] == W.high
     assert meta["agent_rate_hz"] == 2.0 and meta["input"]["shape"] == [-1, 59]
+    assert meta["source"]["frames"] == 42  # the checkpoint's frame count (it used to come out null)
     policy = WeightPolicy(tmp_path)
     assert list(policy.params([1, 2, 3, 4, 5])) == [w["param"] for w in meta["weights"]]
     expected = {"sfw": [1.0, 0.6, 0.8, 2.0, 2.0], "dwa": [1.0, 0.6, 0.8, 2.0, 0.0],

@@ -16,8 +16,6 @@ from __future__ import annotations
 
 from typing import Protocol
 
-import torch
-from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from torchrl.data import Bounded
 
@@ -41,14 +39,6 @@ class Algorithm(Protocol):
     def state_dict(self) -> dict: ...
 
     def load_state_dict(self, state: dict) -> None: ...
-
-
-class OffPolicy(Algorithm, Protocol):
-    def update(self, batch: dict[str, torch.Tensor]) -> torch.Tensor: ...
-
-
-class OnPolicy(Algorithm, Protocol):
-    def learn(self, batch: TensorDictBase) -> dict[str, float]: ...
 
 
 ALGORITHM_CLASSES = {"sac": SACAlgorithm, "td3": TD3Algorithm, "ppo": PPOAlgorithm}

@@ -44,24 +44,16 @@ def _unit_spec(n_act: int, device) -> Bounded:
                    device=device)
 
 
-def make_td3_actor(obs_size: int, action_spec: Bounded, cfg: AgentConfig, exploration_noise: float = 0.0
-                   ) -> TensorDictSequential:
-    """observation -> loc -> action_unit (tanh) [-> + Gaussian noise] -> action (the weights).
-
-    With ``exploration_noise`` > 0 the noise module sits between tanh and the affine map; it is active only
-    under ``ExplorationType.RANDOM`` (what collectors use), so the same actor is deterministic in evaluation.
-    """
+def make_td3_actor(obs_size: int, action_spec: Bounded, cfg: AgentConfig) -> TensorDictSequential:
+    """observation -> loc -> action_unit (tanh) -> action (the weights), deterministic."""
     low, high = spec_bounds(action_spec)
     n_act = low.shape[-1]
     net = MLP(in_features=obs_size, out_features=n_act, num_cells=list(cfg.hidden), activation_class=nn.ReLU)
-    parts = [TensorDictModule(net, in_keys=["observation"], out_keys=["loc"]),
-             TanhModule(in_keys=["loc"], out_keys=["action_unit"], low=-torch.ones(n_act), high=torch.ones(n_act),
-                        clamp=True)]
-    if exploration_noise > 0:
-        parts.append(AdditiveGaussianModule(_unit_spec(n_act, low.device), sigma_init=exploration_noise,
-                                            sigma_end=exploration_noise, action_key="action_unit", safe=True))
-    parts.append(TensorDictModule(UnitToBounds(low, high), in_keys=["action_unit"], out_keys=["action"]))
-    return TensorDictSequential(*parts)
+    return TensorDictSequential(
+        TensorDictModule(net, in_keys=["observation"], out_keys=["loc"]),
+        TanhModule(in_keys=["loc"], out_keys=["action_unit"], low=-torch.ones(n_act), high=torch.ones(n_act),
+                   clamp=True),
+        TensorDictModule(UnitToBounds(low, high), in_keys=["action_unit"], out_keys=["action"]))
 
 
 class TD3Algorithm:
@@ -81,10 +73,13 @@ class TD3Algorithm:
         low, high = spec_bounds(action_spec)
         n_act = low.shape[-1]
         self.actor = make_td3_actor(obs_size, action_spec, cfg).to(device)
-        # the collectors' copy: the same modules with the Gaussian noise between tanh and the affine map
-        noisy = make_td3_actor(obs_size, action_spec, cfg, cfg.td3.exploration_noise)
-        shared = [self.actor[0], self.actor[1], *(list(noisy)[2:-1]), self.actor[-1]]
-        self.policy = DecayingRandomPolicy(TensorDictSequential(*shared), low, high, cfg).to(device)
+        # the collectors' policy: the same modules with Gaussian noise between tanh and the affine map, active
+        # only under ExplorationType.RANDOM (what collectors use), so evaluation stays deterministic
+        sigma = cfg.td3.exploration_noise
+        noise = [AdditiveGaussianModule(_unit_spec(n_act, device), sigma_init=sigma, sigma_end=sigma,
+                                        action_key="action_unit", safe=True)] if sigma > 0 else []
+        noisy = TensorDictSequential(self.actor[0], self.actor[1], *noise, self.actor[2])
+        self.policy = DecayingRandomPolicy(noisy, low, high, cfg).to(device)
         critic = MLP(in_features=obs_size + n_act, out_features=1, num_cells=list(cfg.hidden),
                      activation_class=nn.ReLU)
         self.qvalue = ValueOperator(critic, in_keys=["observation", "action_unit"],

@@ -19,7 +19,6 @@ from typing import Any
 
 import numpy as np
 import torch
-import yaml
 from torch import Tensor, nn
 
 from sfw_rl.checkpoint import CheckpointError, load_checkpoint, resolve_checkpoint
@@ -27,7 +26,7 @@ from sfw_rl.constants import DWA_WEIGHTS, SFW_WEIGHTS, STATIC_BEST_WEIGHTS
 from sfw_rl.envs.config import WEIGHT_NAMES, EnvConfig, WeightsConfig
 from sfw_rl.envs.observation import MotionScale, normalise, observation_size
 from sfw_rl.planner.config import PlannerConfig
-from sfw_rl.policy_io import load_policy
+from sfw_rl.policy_io import load_policy_and_config
 from sfw_rl.sim.config import SimConfig
 
 FORMATS = ("onnx", "torchscript")
@@ -239,9 +238,8 @@ def export(cfg: ExportConfig, out_dir: Path) -> dict:
     """Write the model, ``policy.json`` and ``nav2/<baseline>.yaml`` to ``out_dir``; returns a summary
     (files, the parity check's max abs difference)."""
     cfg.validate()
-    actor = load_policy(cfg.checkpoint)
-    state = load_checkpoint(resolve_checkpoint(cfg.checkpoint))
-    spec = ObservationSpec.from_config(yaml.safe_load(state.get("_config") or "") or {})
+    actor, saved = load_policy_and_config(cfg.checkpoint)
+    spec = ObservationSpec.from_config(saved)
     model = DeterministicActor(_loc_net(actor), spec).eval()
     out_dir.mkdir(parents=True, exist_ok=True)
     example = random_observations(spec, 4)
@@ -262,8 +260,8 @@ def export(cfg: ExportConfig, out_dir: Path) -> dict:
             warnings.simplefilter("ignore", DeprecationWarning)
             traced = torch.jit.trace(model, (example,))
         traced.save(str(path))
-    frames = state.get("_frames")
-    algorithm = str(((yaml.safe_load(state.get("_config") or "") or {}).get("agent") or {}).get("algorithm", "sac"))
+    frames = load_checkpoint(resolve_checkpoint(cfg.checkpoint))["_frames"]
+    algorithm = str((saved.get("agent") or {}).get("algorithm", "sac"))
     meta = sidecar(spec, path.name, cfg.format, str(cfg.checkpoint), frames, algorithm)
     (out_dir / "policy.json").write_text(json.dumps(meta, indent=1) + "\n")
     nav2 = out_dir / "nav2"
