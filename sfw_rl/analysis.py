@@ -26,22 +26,24 @@ from omegaconf import OmegaConf  # noqa: E402
 
 from sfw_rl.checkpoint import CheckpointError  # noqa: E402
 from sfw_rl.constants import WEIGHT_NAMES  # noqa: E402
+from sfw_rl.envs.trace import EpisodeTrace  # noqa: E402
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 DIST_BINS = (0.0, 1.0, 1.5, 2.0, 3.0, 5.0, float("inf"))  # m to the closest person (inf: nobody in range)
 STALL_BINS = (0.0, 0.05, 1.5, 5.0, float("inf"))  # s stood still
 
 
-def cycle_features(trace: dict[str, torch.Tensor], valid: torch.Tensor) -> dict[str, np.ndarray]:
-    """Per planner cycle of every row (flattened over the valid ones): the 5 weights, the distance to the
-    closest person (inf if none) and the env's own stall clock (``SFWEnv.stalled``, as the policy saw it)."""
-    rel = trace["people_pos"] - trace["pose"][..., None, :2]
+def cycle_features(trace: EpisodeTrace) -> dict[str, np.ndarray]:
+    """Per planner cycle of every row (flattened over the valid, active ones): the 5 weights, the distance
+    to the closest person (inf if none) and the env's own stall clock (``SFWEnv.stalled``, as the policy
+    saw it)."""
+    rel = trace.people_pos - trace.pose[..., None, :2]
     d = torch.linalg.vector_norm(rel, dim=-1)
-    d = torch.where(trace["people_mask"], d, torch.full_like(d, float("inf")))
-    closest = d.amin(-1) if d.shape[-1] else torch.full_like(trace["stalled"], float("inf"))
-    keep = valid & trace["active"]
-    return {"weights": trace["weights"][keep].cpu().numpy(), "closest": closest[keep].cpu().numpy(),
-            "stalled": trace["stalled"][keep].cpu().numpy()}
+    d = torch.where(trace.people_mask, d, torch.full_like(d, float("inf")))
+    closest = d.amin(-1) if d.shape[-1] else torch.full_like(trace.stalled, float("inf"))
+    keep = trace.valid & trace.active
+    return {"weights": trace.weights[keep].cpu().numpy(), "closest": closest[keep].cpu().numpy(),
+            "stalled": trace.stalled[keep].cpu().numpy()}
 
 
 def binned(values: np.ndarray, key: np.ndarray, edges: tuple[float, ...]) -> list[tuple[str, int, np.ndarray]]:
@@ -71,7 +73,7 @@ def analyse(checkpoint: str, scenario: str = "validation", runs: int = 1) -> dic
     feats = []
     for world, scenarios in resolve_scenarios(cfg.scenario, cfg.sim.robot.radius):
         res = evaluate_world(cfg, world, scenarios, [policy])
-        feats.append(cycle_features(res.batch.trace, res.batch.valid))
+        feats.append(cycle_features(res.batch.trace))
         success = float(res.batch.success.float().mean())
     cat = {k: np.concatenate([f[k] for f in feats]) for k in feats[0]}
     return {"closest": binned(cat["weights"], cat["closest"], DIST_BINS),

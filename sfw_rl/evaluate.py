@@ -28,8 +28,7 @@ from sfw_rl.constants import DWA_WEIGHTS, SFW_WEIGHTS
 from sfw_rl.envs.config import WeightsConfig
 from sfw_rl.envs.rollout import EpisodeBatch, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
-from sfw_rl.metrics import Trajectories, compute_metrics
-from sfw_rl.planner.recovery import RECOVERY
+from sfw_rl.metrics import episode_metrics
 from sfw_rl.policy_io import OBSERVATION_ENV_KEYS, load_policy_and_config
 from sfw_rl.report import write_report
 from sfw_rl.sim.world import Scenario, World
@@ -106,7 +105,7 @@ def evaluate_world(cfg: EvaluateConfig, world: World, scenarios: list[Scenario],
     draw = torch.tensor([si * cfg.runs + r for _, si, r, _ in rows])
     env.sim.generator.manual_seed(cfg.seed)
     batch = run_episodes(env, act, scen_idx, draw=draw, progress=f"{world.name}: {len(rows)} episodes")
-    metrics = episode_metrics(env, batch)
+    metrics = episode_metrics(batch)
     keep = torch.arange(len(rows))
     if ORACLE in cfg.methods:  # the oracle's rows: the chosen grid set of each scenario
         grid = torch.tensor([k for *_, k in rows])
@@ -124,30 +123,12 @@ def evaluate_world(cfg: EvaluateConfig, world: World, scenarios: list[Scenario],
         from sfw_rl.record import write_batch
 
         first_runs = [i for i, (_, _, r, _) in enumerate(rows) if r == 0][: cfg.record.max_episodes]
-        write_batch(batch, env, out_dir / "recordings", mcap=cfg.record.mcap, rrd=cfg.record.rrd,
+        write_batch(batch, out_dir / "recordings", mcap=cfg.record.mcap, rrd=cfg.record.rrd,
                     max_episodes=cfg.record.max_episodes, methods=[label(m, k) for m, _, _, k in rows],
                     metrics=metrics,
                     meta={"config": OmegaConf.to_container(OmegaConf.structured(cfg))}, rows=first_runs)
     return WorldResult(world.name, [names[si] for _, si, _, _ in rows], [label(m, k) for m, _, _, k in rows],
                        [r for _, _, r, _ in rows], batch, metrics)
-
-
-def episode_metrics(env: SFWEnv, batch: EpisodeBatch) -> dict[str, torch.Tensor]:
-    tr = batch.trace
-    valid = batch.valid.T  # [B,T]
-    t_major = lambda x: x.transpose(0, 1)  # noqa: E731 [T,B,...] -> [B,T,...]
-    traj = Trajectories(
-        dt=1.0 / env.parts.planner.rate_hz, valid=valid, robot_pose=t_major(tr["pose"]), robot_vel=t_major(tr["vel"]),
-        robot_radius=env.sim.cfg.robot.radius, people_pos=t_major(tr["people_pos"]),
-        people_vel=t_major(tr["people_vel"]), people_mask=t_major(tr["people_mask"]),
-        people_radius=env.sim.state.ped_radius, goal=batch.goal, goal_tolerance=env.sim.cfg.goal_tolerance,
-        time_limit=batch.time_limit, social_work=t_major(tr["social_work"]),
-        wall_collision=t_major(tr["collided_wall"]), reached=batch.success, collided=batch.collision,
-        recovery=t_major(tr["recovery_event"] == RECOVERY) if "recovery_event" in tr else None,
-    )
-    m = compute_metrics(traj)
-    m["time_to_goal"] = torch.where(batch.success, batch.time, torch.full_like(batch.time, float("nan")))
-    return m
 
 
 def adopt_policy_observation(cfg: EvaluateConfig, trained: dict, quiet: bool = False) -> None:

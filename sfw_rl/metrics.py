@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import torch
 import torch.nn.functional as F
@@ -34,6 +35,9 @@ from torch import Tensor
 
 from sfw_rl.sim.geometry import wrap_angle
 from sfw_rl.sim.sfm import SFMParams, robot_interaction
+
+if TYPE_CHECKING:
+    from sfw_rl.envs.rollout import EpisodeBatch
 
 CONTACT_DISTANCE = 0.02  # m; HuNavSim's robot-person collision threshold on the radius-corrected gap
 # proxemics band edges on d_k (Hall's spaces as used by HuNavSim): intimate | personal | social | public
@@ -278,3 +282,26 @@ def social_work_from_trajectories(
         sfm_params,
     )
     return torch.where(traj.valid, work, 0.0)
+
+
+def episode_metrics(batch: EpisodeBatch) -> dict[str, Tensor]:
+    """Every metric of :data:`METRIC_KEYS` per row [B] of an evaluated, traced batch: the trace's planner
+    cycles are the recorded steps, the scene gives the radii and tolerances, and the simulator's own
+    outcome flags decide success and collisions. ``time_to_goal`` is the episode time of the rows that
+    succeeded (NaN otherwise)."""
+    from sfw_rl.planner.recovery import RECOVERY  # the metrics stay importable without the planner
+
+    tr, scene = batch.trace, batch.scene
+    if tr is None:
+        raise ValueError("episode_metrics: the batch has no trace (build the env with trace=True)")
+    rows = lambda x: x.transpose(0, 1)  # noqa: E731 [T,B,...] -> [B,T,...]
+    m = compute_metrics(Trajectories(
+        dt=scene.planner_period, valid=rows(batch.valid), robot_pose=rows(tr.pose), robot_vel=rows(tr.vel),
+        robot_radius=scene.robot_radius, people_pos=rows(tr.people_pos), people_vel=rows(tr.people_vel),
+        people_mask=rows(tr.people_mask), people_radius=batch.people_radius, goal=batch.goal,
+        goal_tolerance=scene.goal_tolerance, time_limit=batch.time_limit, social_work=rows(tr.social_work),
+        wall_collision=rows(tr.collided_wall), reached=batch.success, collided=batch.collision,
+        recovery=rows(tr.recovery_event == RECOVERY),
+    ))
+    m["time_to_goal"] = torch.where(batch.success, batch.time, torch.full_like(batch.time, float("nan")))
+    return m

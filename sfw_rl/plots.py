@@ -18,6 +18,7 @@ from sfw_rl.worlds.generator import world_file  # noqa: E402
 from sfw_rl.worlds.render import draw_map  # noqa: E402
 
 if TYPE_CHECKING:
+    from sfw_rl.envs.trace import EpisodeTrace
     from sfw_rl.evaluate import WorldResult
 
 
@@ -46,7 +47,7 @@ def trajectory_plots(results: list[WorldResult], episodes: list[str], out_dir: P
     paths fading with time, the goal in green, walls in black."""
     for res in results:
         world = load_world(world_file(res.world))  # a world evaluated from a file given by path, too
-        tr = {k: v.cpu().numpy() for k, v in res.batch.trace.items()}
+        tr = res.batch.trace.map(lambda x: x.cpu().numpy())
         valid = res.batch.valid.cpu().numpy()
         methods = list(dict.fromkeys(res.methods))
         for ep in episodes:
@@ -57,23 +58,23 @@ def trajectory_plots(results: list[WorldResult], episodes: list[str], out_dir: P
             for ax, me in zip(axes[0], methods, strict=True):
                 i = next(j for j in rows if res.methods[j] == me)
                 _panel(ax, world, tr, valid[:, i], i, res.batch.goal[i].cpu().numpy(),
-                       f"{ep} {me}: {'success' if res.batch.success[i] else 'fail'}", res.batch.robot_radius)
+                       f"{ep} {me}: {'success' if res.batch.success[i] else 'fail'}", res.batch.scene.robot_radius)
             fig.tight_layout()
             fig.savefig(out_dir / f"traj_{ep}.png", dpi=110)
             plt.close(fig)
 
 
-def _panel(ax, world, tr: dict, valid: np.ndarray, i: int, goal: np.ndarray, title: str,
+def _panel(ax, world, tr: EpisodeTrace, valid: np.ndarray, i: int, goal: np.ndarray, title: str,
            robot_radius: float) -> None:
     draw_map(ax, world)  # the world as the world pictures draw it; the limits follow the episode below
     ax.grid(False)
     steps = np.nonzero(valid)[0]
-    pose = tr["pose"][steps, i]
+    pose = tr.pose[steps, i]
     n = len(steps)
     alpha = np.linspace(0.15, 1.0, max(n, 1))
     ax.scatter(pose[:, 0], pose[:, 1], c=[(0.85, 0.1, 0.1, a) for a in alpha], s=6)
-    ped = tr["people_pos"][steps, i]
-    mask = tr["people_mask"][steps, i]
+    ped = tr.people_pos[steps, i]
+    mask = tr.people_mask[steps, i]
     for p in range(ped.shape[1]):
         if mask[:, p].any():
             ax.scatter(ped[mask[:, p], p, 0], ped[mask[:, p], p, 1],

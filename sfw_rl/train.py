@@ -231,7 +231,7 @@ class Trainer:
             if recording:
                 from sfw_rl.record import write_batch
 
-                write_batch(batch, env, self.run_dir / "recordings" / f"{prefix}_{self.frames:08d}", mcap=rec.mcap,
+                write_batch(batch, self.run_dir / "recordings" / f"{prefix}_{self.frames:08d}", mcap=rec.mcap,
                             rrd=rec.rrd, max_episodes=rec.max_episodes, methods=[prefix] * len(scenarios),
                             meta={"frames": self.frames})
         cat = lambda f: torch.cat([f(r).float() for r in results])  # noqa: E731

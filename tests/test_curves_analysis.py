@@ -12,6 +12,7 @@ from sfw_rl.analysis import binned, cycle_features
 from sfw_rl.checkpoint import CheckpointError, save_checkpoint
 from sfw_rl.curves import main as curves_main
 from sfw_rl.curves import run_curve
+from sfw_rl.envs.trace import EpisodeTrace
 
 
 def _run(tmp_path, name, history, baseline=None):
@@ -46,9 +47,11 @@ def test_cycle_features_take_the_env_stall_clock_and_the_closest_person():
     mask[2:, :, 1] = False  # the near one leaves from cycle 2: closest 1, 1, 5, 5, 5
     weights = torch.arange(t * 5, dtype=torch.float32).view(t, b, 5)
     active = torch.tensor([True, True, True, True, False]).view(t, b)
-    valid = torch.ones(t, b, dtype=torch.bool)
-    f = cycle_features({"stalled": stalled, "pose": pose, "people_pos": people, "people_mask": mask,
-                        "weights": weights, "active": active}, valid)
+    zeros = torch.zeros(t, b)
+    trace = EpisodeTrace(t=zeros, pose=pose, vel=zeros, cmd=zeros, people_pos=people, people_vel=people,
+                         people_mask=mask, weights=weights, costs=weights, social_work=zeros, lidar=zeros,
+                         active=active, collided_wall=active, stalled=stalled, recovery_event=zeros.long(), rewards={})
+    f = cycle_features(trace)
     assert f["stalled"].tolist() == pytest.approx([0.0, 0.1, 0.2, 0.0])  # the inactive last cycle is left out
     assert f["closest"].tolist() == pytest.approx([1.0, 1.0, 5.0, 5.0])
     assert f["weights"].shape == (4, 5) and f["weights"][3, 0] == 15.0

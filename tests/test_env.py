@@ -54,7 +54,7 @@ def test_the_trace_keeps_the_stall_clock_of_every_planner_cycle():
         parts = EnvParts(world=load_world("default"), env=EnvConfig(batch_size=2, stall_speed=stall_speed))
         env = SFWEnv(parts, trace=True)
         env.step(env.reset().set("action", torch.tensor([[1.0, 0.6, 0.8, 2.0, 2.0]] * 2)))
-        got = torch.stack([snap["stalled"] for snap in env.trace])  # [5 cycles, 2 rows]
+        got = torch.stack([snap["stalled"] for snap in env.snapshots])  # [5 cycles, 2 rows]
         assert got[:, 0].tolist() == pytest.approx(want, abs=1e-5) and torch.equal(got[:, 0], got[:, 1])
 
 

@@ -12,7 +12,8 @@ import torch
 from sfw_rl.envs.config import EnvConfig
 from sfw_rl.envs.rollout import constant_weights, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
-from sfw_rl.metrics import Trajectories, compute_metrics
+from sfw_rl.envs.trace import EpisodeTrace
+from sfw_rl.metrics import episode_metrics
 from sfw_rl.record import read_episode
 from sfw_rl.record.from_batch import MAX_CANDIDATES, episode_records, write_batch
 from sfw_rl.sim.world import PedestrianSpec, Randomisation, load_world
@@ -40,28 +41,19 @@ def run():
     batch = run_episodes(env, constant_weights(torch.tensor([1.0, 0.6, 0.8, 2.0, 2.0])), torch.tensor([0, 1]),
                          max_agent_steps=8)
     assert batch.timeout.tolist() == [True, False] and batch.collision.tolist() == [False, True]
-    return env, batch, metrics_of(env, batch)
-
-
-def metrics_of(env: SFWEnv, batch) -> dict[str, torch.Tensor]:
-    """Per-row metrics as evaluation computes them (kept local: the test should not need the eval app)."""
-    tr, rows = batch.trace, lambda x: x.transpose(0, 1)
-    traj = Trajectories(
-        dt=0.1, valid=batch.valid.T, robot_pose=rows(tr["pose"]), robot_vel=rows(tr["vel"]),
-        robot_radius=env.sim.cfg.robot.radius, people_pos=rows(tr["people_pos"]), people_vel=rows(tr["people_vel"]),
-        people_mask=rows(tr["people_mask"]), people_radius=env.sim.state.ped_radius, goal=batch.goal,
-        goal_tolerance=env.sim.cfg.goal_tolerance, time_limit=batch.time_limit,
-    )
-    return compute_metrics(traj)
+    return env, batch, episode_metrics(batch)
 
 
 def valid_steps(batch, key: str, row: int) -> np.ndarray:
-    return batch.trace[key][batch.valid[:, row], row].numpy()
+    """The row's valid snapshots of trace field ``key`` (``reward/<term>`` for a reward term)."""
+    tr = batch.trace
+    x = tr.rewards[key.removeprefix("reward/")] if key.startswith("reward/") else getattr(tr, key)
+    return x[batch.valid[:, row], row].numpy()
 
 
 def test_records_hold_each_rows_valid_steps_events_and_metrics(run):
     env, batch, metrics = run
-    records = episode_records(batch, env, METHODS, metrics, CONFIG)
+    records = episode_records(batch, METHODS, metrics, CONFIG)
     assert [r.num_steps for r in records] == batch.valid.sum(0).tolist()
     assert records[1].num_steps < records[0].num_steps  # the collided row stops early
     for row, record in enumerate(records):
@@ -83,7 +75,7 @@ def test_records_hold_each_rows_valid_steps_events_and_metrics(run):
 
 def test_write_batch_files_read_back_and_verify(run, tmp_path):
     env, batch, metrics = run
-    paths = write_batch(batch, env, tmp_path / "recordings", mcap=True, rrd=True, methods=METHODS,
+    paths = write_batch(batch, tmp_path / "recordings", mcap=True, rrd=True, methods=METHODS,
                         metrics=metrics, meta=CONFIG)
     assert [p.name for p in paths] == ["default_crossing_sfw_0.mcap", "default_crossing_sfw_0.rrd",
                                        "default_passing_static_best_1.mcap", "default_passing_static_best_1.rrd"]
@@ -116,16 +108,39 @@ def test_write_batch_files_read_back_and_verify(run, tmp_path):
 
 def test_write_batch_limits_and_rejects_bad_input(run, tmp_path):
     env, batch, _ = run
-    assert [p.name for p in write_batch(batch, env, tmp_path, max_episodes=1)] == ["default_crossing_0.mcap"]
-    assert [p.name for p in write_batch(batch, env, tmp_path, rows=[1])] == ["default_passing_1.mcap"]
-    assert write_batch(batch, env, tmp_path, mcap=False) == []
+    assert [p.name for p in write_batch(batch, tmp_path, max_episodes=1)] == ["default_crossing_0.mcap"]
+    assert [p.name for p in write_batch(batch, tmp_path, rows=[1])] == ["default_passing_1.mcap"]
+    assert write_batch(batch, tmp_path, mcap=False) == []
     # evaluation without candidate tracing (trace=True only) still records, just without the fans
-    bare = replace(batch, trace={k: v for k, v in batch.trace.items() if not k.startswith("candidate")})
-    (path,) = write_batch(bare, env, tmp_path / "bare", max_episodes=1)
+    bare = replace(batch, trace=batch.trace.without_candidates())
+    (path,) = write_batch(bare, tmp_path / "bare", max_episodes=1)
     assert read_episode(path).record.candidates is None
     with pytest.raises(ValueError, match="methods has 1 entries"):
-        episode_records(batch, env, methods=["sfw"])
+        episode_records(batch, methods=["sfw"])
     with pytest.raises(ValueError, match=r"metrics\['x'\] has shape \(3,\)"):
-        episode_records(batch, env, metrics={"x": torch.zeros(3)})
+        episode_records(batch, metrics={"x": torch.zeros(3)})
     with pytest.raises(ValueError, match="row 2 is not in the batch"):
-        episode_records(batch, env, rows=[2])
+        episode_records(batch, rows=[2])
+
+
+def test_the_batch_alone_carries_what_a_recording_needs(run):
+    """Recordings, metrics and row selections read only the batch (trace + scene): resetting the env that
+    produced it to other scenarios, with other people, changes none of them."""
+    env, batch, metrics = run
+    before = episode_records(batch, METHODS, metrics, CONFIG)
+    env.fixed_scenarios = torch.tensor([1, 1])
+    env.reset()
+    env.fixed_scenarios = None
+    after = episode_records(batch, METHODS, episode_metrics(batch), CONFIG)
+    for a, b in zip(before, after, strict=True):
+        np.testing.assert_array_equal(a.people_radius, b.people_radius)
+        np.testing.assert_array_equal(a.robot_pose, b.robot_pose)
+        assert a.events == b.events and a.meta == b.meta and a.metrics.keys() == b.metrics.keys()
+    assert batch.names == ["crossing", "passing"] and batch.scene.world == "default"
+    # a selection keeps every trace field, reward terms and candidates included, row for row
+    one = batch.select(torch.tensor([1]))
+    assert one.names == ["passing"] and one.trace.candidates.shape[1] == 1
+    np.testing.assert_array_equal(one.trace.rewards["total"][:, 0], batch.trace.rewards["total"][:, 1])
+    np.testing.assert_array_equal(one.valid[:, 0], batch.valid[:, 1])
+    with pytest.raises(KeyError, match="unknown snapshot keys"):
+        EpisodeTrace.stack([{"t": torch.zeros(2), "speed": torch.zeros(2)}])

@@ -8,7 +8,7 @@ import torch
 from sfw_rl.envs.config import EnvConfig
 from sfw_rl.envs.rollout import constant_weights, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
-from sfw_rl.evaluate import episode_metrics
+from sfw_rl.metrics import episode_metrics
 from sfw_rl.planner import PlannerConfig
 from sfw_rl.planner.recovery import FAILED, NONE, RECOVERY, RETRY, Recovery
 from sfw_rl.record.from_batch import episode_records
@@ -67,10 +67,10 @@ def test_recoveries_in_trace_metrics_and_events():
     env = SFWEnv(parts, clamp_actions=False, trace=True)
     batch = run_episodes(env, constant_weights(torch.tensor([1.0, 0.6, 0.8, 2.0, 2.0])), torch.zeros(2).long())
     assert not batch.success.any()
-    codes = batch.trace["recovery_event"]
+    codes = batch.trace.recovery_event
     assert ((codes == RECOVERY).sum(0) >= 3).all() and ((codes == RETRY).sum(0) >= 2).all()
-    m = episode_metrics(env, batch)
+    m = episode_metrics(batch)
     assert torch.equal(m["recoveries"], (codes == RECOVERY).sum(0).to(m["recoveries"].dtype))
-    names = [name for _, name in episode_records(batch, env)[0].events]
+    names = [name for _, name in episode_records(batch)[0].events]
     assert any(n.startswith("progress check failed: recovery 1") for n in names)
     assert any("global path re-planned" in n for n in names)

@@ -26,7 +26,7 @@ def test_shipped_policy_loads_and_drives_an_episode():
     (world, scenarios), = resolve_scenarios(cfg.scenario, cfg.sim.robot.radius)
     res = evaluate_world(cfg, world, scenarios, [actor])
     assert res.methods == ["sfw_sac"] and bool(res.batch.success[0] | res.batch.timeout[0] | res.batch.collision[0])
-    w = res.batch.trace["weights"][res.batch.valid[:, 0], 0]
+    w = res.batch.trace.weights[res.batch.valid[:, 0], 0]
     low, high = torch.tensor(cfg.weights.low), torch.tensor(cfg.weights.high)
     assert ((w >= low - 1e-5) & (w <= high + 1e-5)).all() and w.std(0).max() > 0  # in range, and it adapts
 

@@ -114,14 +114,14 @@ def run_eval_overhead(batch_size: int = 4, agent_steps: int = 20, repeats: int =
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(tmp)
             writes = {
-                "write_mcap_s": lambda b: write_batch(b, env, out / "default", max_episodes=batch_size),
-                "write_rrd_s": lambda b: write_batch(b, env, out / "default", mcap=False, rrd=True,
+                "write_mcap_s": lambda b: write_batch(b, out / "default", max_episodes=batch_size),
+                "write_rrd_s": lambda b: write_batch(b, out / "default", mcap=False, rrd=True,
                                                      max_episodes=batch_size),
-                "write_mcap_all_candidates_s": lambda b: write_batch(b, env, out / "all", max_episodes=batch_size,
+                "write_mcap_all_candidates_s": lambda b: write_batch(b, out / "all", max_episodes=batch_size,
                                                                      max_candidates=None),
                 "write_mcap_without_candidates_s": lambda b: [
                     write_episode(out / f"{recording_name(r)}.mcap", replace(r, candidates=None, candidate_costs=None))
-                    for r in episode_records(b, env)
+                    for r in episode_records(b)
                 ],
             }
             for _ in range(repeats):  # interleaved rounds, not best_seconds per configuration: see above

@@ -4,54 +4,57 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import torch
 from tensordict import TensorDictBase
 from torchrl.envs.utils import step_mdp
 from tqdm import tqdm
 
-from sfw_rl.sim.world import DEFAULT_ROBOT_RADIUS
-
 from .sfw_env import SFWEnv
+from .trace import EpisodeScene, EpisodeTrace
 
 WeightPolicy = Callable[[TensorDictBase], torch.Tensor]
 
 
 @dataclass
 class EpisodeBatch:
-    """Outcome of one episode per row, and (if the env traced) every planner cycle stacked ``[T, B, ...]``."""
+    """Outcome of one episode per row, the scene they ran in and, if the env traced, every planner cycle
+    (:class:`~sfw_rl.envs.trace.EpisodeTrace`, ``[T, B, ...]``)."""
 
-    scenario: torch.Tensor  # [B] bank index
+    scenario: torch.Tensor  # [B] index into scene.scenario_names
     success: torch.Tensor  # [B] bool
     collision: torch.Tensor
     timeout: torch.Tensor
     episode_return: torch.Tensor
     time: torch.Tensor  # sim seconds until the episode ended
-    trace: dict[str, torch.Tensor]
     goal: torch.Tensor  # [B,2]
     time_limit: torch.Tensor
-    paths: list
-    people_radius: torch.Tensor | None = None  # [B,P]
-    robot_radius: float = DEFAULT_ROBOT_RADIUS  # m, the simulated robot's (plots draw it)
+    paths: list  # [B] global paths (numpy [N,2]) as planned at the reset
+    people_radius: torch.Tensor  # [B,P]
+    scene: EpisodeScene
+    trace: EpisodeTrace | None = None
 
     def select(self, rows: torch.Tensor) -> EpisodeBatch:
         """The episodes of ``rows`` [N] (indices), in that order."""
         r = rows.to(self.success.device)
-        return EpisodeBatch(scenario=self.scenario[rows.to(self.scenario.device)], success=self.success[r],
-                            collision=self.collision[r], timeout=self.timeout[r],
-                            episode_return=self.episode_return[r], time=self.time[r],
-                            trace={k: v[:, r.to(v.device)] for k, v in self.trace.items()}, goal=self.goal[r],
-                            time_limit=self.time_limit[r], paths=[self.paths[i] for i in rows.tolist()],
-                            people_radius=None if self.people_radius is None else self.people_radius[r],
-                            robot_radius=self.robot_radius)
+        return replace(self, scenario=self.scenario[rows.to(self.scenario.device)], success=self.success[r],
+                       collision=self.collision[r], timeout=self.timeout[r], episode_return=self.episode_return[r],
+                       time=self.time[r], goal=self.goal[r], time_limit=self.time_limit[r],
+                       paths=[self.paths[i] for i in rows.tolist()], people_radius=self.people_radius[r],
+                       trace=None if self.trace is None else self.trace.select(rows))
 
     @property
     def valid(self) -> torch.Tensor:
         """[T,B]: snapshots up to and including the first one taken after the episode ended."""
-        active = self.trace["active"]
-        first = torch.ones_like(active[:1])
-        return torch.cat((first, active[:-1]), 0)
+        if self.trace is None:
+            raise ValueError("EpisodeBatch.valid: the batch has no trace (build the env with trace=True)")
+        return self.trace.valid
+
+    @property
+    def names(self) -> list[str]:
+        """The scenario name of every row."""
+        return [self.scene.scenario_names[int(i)] for i in self.scenario.tolist()]
 
 
 def constant_weights(weights: torch.Tensor) -> WeightPolicy:
@@ -103,10 +106,10 @@ def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_
             break
         td = step_mdp(td)
     bar.close()
-    if env.trace_enabled and env.trace:
+    if env.trace_enabled and env.snapshots:
         env._record_final()
-    trace = {k: torch.stack([s[k] for s in env.trace]) for k in env.trace[0]} if env.trace else {}
+    trace = EpisodeTrace.stack(env.snapshots) if env.snapshots else None
     return EpisodeBatch(scenario=scenario.clone(), success=out["success"].bool(), collision=out["collision"].bool(),
-                        timeout=out["timeout"].bool(), episode_return=out["return"], time=out["time"], trace=trace,
-                        goal=goal, time_limit=time_limit, paths=paths, people_radius=st.ped_radius.clone(),
-                        robot_radius=float(env.parts.sim.robot.radius))
+                        timeout=out["timeout"].bool(), episode_return=out["return"], time=out["time"], goal=goal,
+                        time_limit=time_limit, paths=paths, people_radius=st.ped_radius.clone(),
+                        scene=EpisodeScene.of(env), trace=trace)

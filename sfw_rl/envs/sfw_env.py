@@ -28,6 +28,7 @@ from sfw_rl.sim.world import Scenario, World
 from .config import EnvConfig, RewardConfig, WeightsConfig
 from .observation import MotionScale, normalise, observation_size, observe
 from .reward import TERMS, reward_terms
+from .trace import REWARD_PREFIX
 
 INFO_KEYS = (*TERMS, "social_work", "success", "collision", "timeout", "episode_time")
 
@@ -80,7 +81,7 @@ class SFWEnv(EnvBase):
         self.clamp_actions = clamp_actions
         self.trace_enabled = trace or trace_candidates
         self.trace_candidates = trace_candidates
-        self.trace: list[dict[str, torch.Tensor]] = []
+        self.snapshots: list[dict[str, torch.Tensor]] = []  # one per planner cycle (EpisodeTrace.stack)
         self.fixed_scenarios: torch.Tensor | None = None
         self.fixed_draws: torch.Tensor | None = None  # paired randomisation ids for the next reset (Simulator.reset)
         self._make_specs()
@@ -137,7 +138,7 @@ class SFWEnv(EnvBase):
         all_rows = mask is None or bool(mask.all())
         self.sim.reset(None if all_rows else mask, self.fixed_scenarios, self.fixed_draws)
         if all_rows:
-            self.trace = []
+            self.snapshots = []
         m = torch.ones(self.batch_size, dtype=torch.bool, device=self.device) if mask is None else mask
         self.recovery.reset(m, self.sim.state.pose[:, :2], self.sim.state.t)
         self.prev_weights = torch.where(m.unsqueeze(-1), self.w_init, self.prev_weights)
@@ -174,10 +175,10 @@ class SFWEnv(EnvBase):
             cmd = torch.where(hold.unsqueeze(-1), torch.zeros_like(out.cmd), out.cmd)
             if self.trace_enabled:
                 self._record(cmd, out.costs, weights, step_work, ranges)
-                self.trace[-1]["recovery_event"] = event.clone()
+                self.snapshots[-1]["recovery_event"] = event.clone()
                 if self.trace_candidates:
-                    self.trace[-1]["candidates"] = out.trajectories.float()
-                    self.trace[-1]["candidate_costs"] = out.total[:, : out.trajectories.shape[1]].float()
+                    self.snapshots[-1]["candidates"] = out.trajectories.float()
+                    self.snapshots[-1]["candidate_costs"] = out.total[:, : out.trajectories.shape[1]].float()
             for _ in range(self.sim_steps_per_plan):
                 sim.step(cmd)
         work = work / self.planner_steps
@@ -196,8 +197,8 @@ class SFWEnv(EnvBase):
         reward = terms.pop("reward")
         self.ep_return = self.ep_return + reward
         if self.trace_enabled:  # the agent step's reward terms, held over its planner cycles
-            for snap in self.trace[-self.planner_steps:]:
-                snap.update({f"reward/{k}": v for k, v in terms.items()} | {"reward/total": reward})
+            for snap in self.snapshots[-self.planner_steps:]:
+                snap.update({f"{REWARD_PREFIX}{k}": v for k, v in terms.items()} | {f"{REWARD_PREFIX}total": reward})
         info = {k: v.unsqueeze(-1) for k, v in terms.items()}
         info["social_work"] = work.unsqueeze(-1)
         info["success"] = (st.reached & ~st.collided).float().unsqueeze(-1)
@@ -256,7 +257,7 @@ class SFWEnv(EnvBase):
                 ranges: torch.Tensor) -> None:
         """Snapshot of every row at a planner cycle (before the command is applied), for metrics and logs."""
         st = self.sim.state
-        self.trace.append({
+        self.snapshots.append({
             "t": st.t.clone(), "pose": st.pose.clone(), "vel": st.vel.clone(), "cmd": cmd.clone(),
             "people_pos": st.ped_pos.clone(), "people_vel": st.ped_vel.clone(), "people_mask": st.ped_mask.clone(),
             "weights": weights.clone(), "costs": costs.clone(), "social_work": work.clone(),
@@ -266,12 +267,12 @@ class SFWEnv(EnvBase):
 
     def _record_final(self) -> None:
         """The state after the last step, so traces end with each episode's final pose."""
-        last = self.trace[-1]
+        last = self.snapshots[-1]
         ranges = self.sim.scan()
         self._record(torch.zeros_like(last["cmd"]), torch.zeros_like(last["costs"]), last["weights"],
                      self.sim.social_work(ranges, self.planner.sfm), ranges)
-        self.trace[-1]["recovery_event"] = torch.zeros_like(last["recovery_event"])
-        self.trace[-1].update({k: torch.zeros_like(v) for k, v in last.items() if k not in self.trace[-1]})
+        self.snapshots[-1]["recovery_event"] = torch.zeros_like(last["recovery_event"])
+        self.snapshots[-1].update({k: torch.zeros_like(v) for k, v in last.items() if k not in self.snapshots[-1]})
 
     def _set_seed(self, seed: int | None) -> None:
         if seed is not None:

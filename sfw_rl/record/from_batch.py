@@ -6,8 +6,8 @@ that stack, keeps only the row's own snapshots (``EpisodeBatch.valid``), derives
 outcome flags and hands the recorders an :class:`EpisodeRecord`, so evaluation and training only call
 :func:`write_batch` and never deal with recording formats.
 
-Call it right after ``run_episodes`` with the same env: the people radii and the scene come from the
-env's current state, which the next reset overwrites.
+Everything comes from the batch: its trace, its outcome flags and its scene (walls, radii, the LiDAR's
+beams, names), so a batch can be recorded long after the env that produced it has moved on.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ if TYPE_CHECKING:  # only hints: importing sfw_rl.record (e.g. for the view CLI)
     from torch import Tensor
 
     from sfw_rl.envs.rollout import EpisodeBatch
-    from sfw_rl.envs.sfw_env import SFWEnv
+    from sfw_rl.envs.trace import EpisodeScene, EpisodeTrace
 
 MAX_CANDIDATES = 12
 """Candidates per planner cycle that :func:`write_batch` keeps by default (the cheapest ones)."""
@@ -35,10 +35,10 @@ _CIRCLE_SIDES = 24  # polygon edges per round obstacle: the recording format onl
 _CONTACT_SLACK = 1e-3  # m; absorbs float32 rounding when re-deriving the simulator's person contact
 
 
-def _walls(env: SFWEnv) -> np.ndarray:
+def _walls(scene: EpisodeScene) -> np.ndarray:
     """Wall segments [S, 4] plus each round obstacle as a polygon, so that both show up in the viewers."""
-    segments = env.sim.wt.segments.detach().cpu().numpy().astype(np.float64)
-    circles = env.sim.wt.circles.detach().cpu().numpy().astype(np.float64)
+    segments = scene.walls.detach().cpu().numpy().astype(np.float64)
+    circles = scene.circles.detach().cpu().numpy().astype(np.float64)
     if not len(circles):
         return segments
     a = np.linspace(0.0, 2.0 * math.pi, _CIRCLE_SIDES + 1)
@@ -53,37 +53,37 @@ def _safe(name: str) -> str:
 
 
 def _events(
-    tr: dict[str, np.ndarray], i: int, n: int, robot_radius: float, person_margin: float,
+    tr: EpisodeTrace, i: int, n: int, robot_radius: float, person_margin: float,
     people_radius: np.ndarray, collision: bool, success: bool, timeout: bool, time_limit: float,
 ) -> list[tuple[float, str]]:
     """Events of row ``i`` (``n`` valid snapshots) from the outcome flags and the final snapshot.
 
-    The trace carries the wall flag but not the person flag, so the person that was hit is found the
-    way the simulator found it: the gap at the last snapshot (the frozen state the episode ended in).
+    ``tr`` holds numpy arrays. The trace carries the wall flag but not the person flag, so the person that
+    was hit is found the way the simulator found it: the gap at the last snapshot (the frozen state the
+    episode ended in).
     """
-    t = tr["t"][:n, i]
+    t = tr.t[:n, i]
     events: list[tuple[float, str]] = []
-    wall = np.flatnonzero(tr["collided_wall"][:n, i])
+    wall = np.flatnonzero(tr.collided_wall[:n, i])
     if len(wall):
         events.append((float(t[wall[0]]), "collision with wall"))
     if collision:
         last = n - 1
-        gap = np.linalg.norm(tr["people_pos"][last, i] - tr["pose"][last, i, None, :2], axis=-1)
+        gap = np.linalg.norm(tr.people_pos[last, i] - tr.pose[last, i, None, :2], axis=-1)
         gap = gap - people_radius - robot_radius
-        hit = tr["people_mask"][last, i] & (gap < person_margin + _CONTACT_SLACK)
+        hit = tr.people_mask[last, i] & (gap < person_margin + _CONTACT_SLACK)
         events += [(float(t[last]), f"collision with person {j}") for j in np.flatnonzero(hit)]
-    if "recovery_event" in tr:  # nav2-style progress checker and recovery (sfw_rl.planner.recovery)
-        codes = tr["recovery_event"][:n, i]
-        count = 0
-        for k in np.flatnonzero(codes):
-            code = int(codes[k])
-            if code == RECOVERY:
-                count += 1
-                events.append((float(t[k]), f"progress check failed: recovery {count} (stop, wait)"))
-            elif code == RETRY:
-                events.append((float(t[k]), f"recovery {count}: costmaps cleared, global path re-planned, retry"))
-            elif code == FAILED:
-                events.append((float(t[k]), f"navigation failed after {count} recoveries (robot stops)"))
+    codes = tr.recovery_event[:n, i]  # nav2-style progress checker and recovery (sfw_rl.planner.recovery)
+    count = 0
+    for k in np.flatnonzero(codes):
+        code = int(codes[k])
+        if code == RECOVERY:
+            count += 1
+            events.append((float(t[k]), f"progress check failed: recovery {count} (stop, wait)"))
+        elif code == RETRY:
+            events.append((float(t[k]), f"recovery {count}: costmaps cleared, global path re-planned, retry"))
+        elif code == FAILED:
+            events.append((float(t[k]), f"navigation failed after {count} recoveries (robot stops)"))
     if success:
         events.append((float(t[n - 1]), "goal reached"))
     if timeout:
@@ -93,7 +93,6 @@ def _events(
 
 def episode_records(
     batch: EpisodeBatch,
-    env: SFWEnv,
     methods: list[str] | None = None,
     metrics: dict[str, Tensor] | None = None,
     meta: dict[str, Any] | None = None,
@@ -109,7 +108,7 @@ def episode_records(
     ``max_candidates`` keeps only the cheapest candidates of each step (rejected ones last), see
     :func:`write_batch`.
     """
-    if not batch.trace:
+    if batch.trace is None:
         raise ValueError("episode_records: the batch has no trace (build the env with trace=True)")
     b = int(batch.scenario.shape[0])
     rows = list(range(b)) if rows is None else list(rows)
@@ -126,66 +125,63 @@ def episode_records(
 
     # one device->host copy of just the chosen rows; evaluation batches can be far wider than what is written
     sel = [int(r) for r in rows]
-    tr = {k: v[:, sel].detach().cpu().numpy() for k, v in batch.trace.items()}
+    tr = batch.trace.select(sel).map(lambda x: x.detach().cpu().numpy())  # copies: the edits below stay here
     lengths = batch.valid[:, sel].sum(0).tolist()  # valid snapshots form a prefix of each row
-    if "candidates" in tr:
+    if tr.candidates is not None:
         # the last snapshot is the final state, recorded after planning stopped: its zero candidates
         # would draw as a fan at the origin, so mark them rejected and collapse them onto the robot
-        tr["candidate_costs"][-1] = np.inf
-        tr["candidates"][-1] = tr["pose"][-1, :, None, None, :2]
-        if max_candidates is not None and max_candidates < tr["candidate_costs"].shape[-1]:
-            keep = np.argsort(tr["candidate_costs"], axis=-1, kind="stable")[..., :max_candidates]
-            tr["candidate_costs"] = np.take_along_axis(tr["candidate_costs"], keep, -1)
-            tr["candidates"] = np.take_along_axis(tr["candidates"], keep[..., None, None], 2)
+        tr.candidate_costs[-1] = np.inf
+        tr.candidates[-1] = tr.pose[-1, :, None, None, :2]
+        if max_candidates is not None and max_candidates < tr.candidate_costs.shape[-1]:
+            keep = np.argsort(tr.candidate_costs, axis=-1, kind="stable")[..., :max_candidates]
+            tr.candidate_costs = np.take_along_axis(tr.candidate_costs, keep, -1)
+            tr.candidates = np.take_along_axis(tr.candidates, keep[..., None, None], 2)
     outcome = {
         "success": batch.success, "collision": batch.collision, "timeout": batch.timeout,
         "episode_return": batch.episode_return, "episode_time": batch.time,
     }
     per_row = {k: v[sel].detach().cpu().double().numpy() for k, v in {**outcome, **(metrics or {})}.items()}
-    radius = batch.people_radius if batch.people_radius is not None else env.sim.state.ped_radius
-    people_radius = radius[sel].detach().cpu().numpy()
+    scene = batch.scene
+    people_radius = batch.people_radius[sel].detach().cpu().numpy()
     goal = batch.goal[sel].detach().cpu().numpy()
     time_limit = batch.time_limit[sel].detach().cpu().tolist()
-    angles = env.sim.angles
-    sim_cfg = env.sim.cfg
-    walls = _walls(env)
-    names = env.sim.bank.names
-    rewards = [k for k in tr if k.startswith("reward/")]
+    angles = scene.beam_angles.detach().cpu()
+    walls = _walls(scene)
 
     records = []
     for i, row in enumerate(sel):
         n = int(lengths[i])
-        cut = {k: v[:n, i] for k, v in tr.items()}
+        cut = tr.map(lambda x: x[:n, i])  # noqa: B023 (used at once)
         flags = {k: bool(per_row[k][i]) for k in ("collision", "success", "timeout")}
-        row_meta: dict[str, Any] = {"world": env.sim.world.name, "scenario": names[int(batch.scenario[row])]}
+        row_meta: dict[str, Any] = {"world": scene.world, "scenario": scene.scenario_names[int(batch.scenario[row])]}
         if methods is not None:
             row_meta["method"] = methods[row]
         row_meta |= {"row": row, "config": dict(meta or {})}
         records.append(EpisodeRecord(
-            t=cut["t"],
+            t=cut.t,
             step=np.arange(n),
-            robot_pose=cut["pose"],
-            robot_vel=cut["vel"],
-            cmd=cut["cmd"],
-            people_pos=cut["people_pos"],
-            people_vel=cut["people_vel"],
-            people_mask=cut["people_mask"],
+            robot_pose=cut.pose,
+            robot_vel=cut.vel,
+            cmd=cut.cmd,
+            people_pos=cut.people_pos,
+            people_vel=cut.people_vel,
+            people_mask=cut.people_mask,
             people_radius=people_radius[i],
-            lidar_ranges=cut["lidar"],
+            lidar_ranges=cut.lidar,
             lidar_angle_min=float(angles[0]),
             lidar_angle_increment=2.0 * math.pi / angles.shape[0],  # beams cover the full turn
-            lidar_max_range=sim_cfg.lidar.max_range,
-            weights=cut["weights"],
-            cost_terms=cut["costs"],
-            candidates=cut.get("candidates"),
-            candidate_costs=cut.get("candidate_costs"),
-            rewards={k.removeprefix("reward/"): cut[k] for k in rewards},
+            lidar_max_range=scene.lidar_max_range,
+            weights=cut.weights,
+            cost_terms=cut.costs,
+            candidates=cut.candidates,
+            candidate_costs=cut.candidate_costs,
+            rewards=cut.rewards,
             walls=walls,
             global_path=batch.paths[row],
             goal=goal[i],
-            robot_radius=sim_cfg.robot.radius,
+            robot_radius=scene.robot_radius,
             metrics={k: v[i] for k, v in per_row.items()},
-            events=_events(tr, i, n, sim_cfg.robot.radius, sim_cfg.person_margin, people_radius[i],
+            events=_events(tr, i, n, scene.robot_radius, scene.person_margin, people_radius[i],
                            time_limit=time_limit[i], **flags),
             meta=row_meta,
         ))
@@ -201,7 +197,6 @@ def recording_name(record: EpisodeRecord) -> str:
 
 def write_batch(
     batch: EpisodeBatch,
-    env: SFWEnv,
     out_dir: str | Path,
     mcap: bool = True,
     rrd: bool = False,
@@ -226,7 +221,7 @@ def write_batch(
     if not (mcap or rrd) or max_episodes <= 0:
         return []
     chosen = list(range(int(batch.scenario.shape[0]))) if rows is None else list(rows)
-    records = episode_records(batch, env, methods, metrics, meta, chosen[:max_episodes], max_candidates)
+    records = episode_records(batch, methods, metrics, meta, chosen[:max_episodes], max_candidates)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if rrd:  # imported here: a process that only writes MCAP never pays for importing rerun
