@@ -26,9 +26,8 @@ from sfw_rl.checkpoint import CheckpointError
 from sfw_rl.config import METHODS, ORACLE, EvaluateConfig, register
 from sfw_rl.constants import DWA_WEIGHTS, SFW_WEIGHTS
 from sfw_rl.envs.config import WeightsConfig
-from sfw_rl.envs.rollout import EpisodeBatch, run_episodes
+from sfw_rl.envs.rollout import EpisodeBatch, evaluate_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
-from sfw_rl.metrics import episode_metrics
 from sfw_rl.policy_io import OBSERVATION_ENV_KEYS, load_policy_and_config
 from sfw_rl.report import write_report
 from sfw_rl.sim.world import Scenario, World
@@ -104,8 +103,7 @@ def evaluate_world(cfg: EvaluateConfig, world: World, scenarios: list[Scenario],
     # oracle grid set), and the draws depend on the seed and the scenarios only, not on the methods listed
     draw = torch.tensor([si * cfg.runs + r for _, si, r, _ in rows])
     env.sim.generator.manual_seed(cfg.seed)
-    batch = run_episodes(env, act, scen_idx, draw=draw, progress=f"{world.name}: {len(rows)} episodes")
-    metrics = episode_metrics(batch)
+    batch, metrics = evaluate_episodes(env, act, scen_idx, draw=draw, progress=f"{world.name}: {len(rows)} episodes")
     keep = torch.arange(len(rows))
     if ORACLE in cfg.methods:  # the oracle's rows: the chosen grid set of each scenario
         grid = torch.tensor([k for *_, k in rows])

@@ -36,7 +36,7 @@ from sfw_rl.agent.algorithms import make_algorithm
 from sfw_rl.agent.replay import MemmapReplay, ReplayBufferError
 from sfw_rl.checkpoint import BEST, CheckpointError, load_checkpoint, resolve_checkpoint, save_checkpoint
 from sfw_rl.config import TrainConfig, register, validate_train
-from sfw_rl.envs.rollout import constant_weights, run_episodes
+from sfw_rl.envs.rollout import constant_weights, evaluate_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
 from sfw_rl.logging_utils import make_logger
 from sfw_rl.worlds.config import ScenarioConfig
@@ -47,6 +47,8 @@ register()
 # the held-out evaluation's randomisation seed: the same for every training seed, so the runs of a seed
 # sweep are scored on exactly the same episodes
 EVAL_SEED = 1_000_003
+# metrics (sfw_rl.metrics names) that every held-out evaluation logs beside success, collision and return
+HELD_OUT_METRICS = ("time_to_goal", "path_length", "sw_step", "person_collisions", "recoveries")
 
 
 def make_env(parts: EnvParts, device: str = "cpu", threads: int = 0) -> SFWEnv:
@@ -218,26 +220,33 @@ class Trainer:
         return dict(zip(self.algo.loss_names, losses.tolist(), strict=True))
 
     def _held_out(self, policy, prefix: str) -> dict[str, float]:
-        """Success, collision rate and return of ``policy`` on every held-out episode x run; with
-        ``record.mcap`` / ``record.rrd`` the episodes are also written under ``recordings/``."""
+        """``policy`` on every held-out episode x run, through the evaluation app's own path
+        (``evaluate_episodes``): success, collision rate and return, plus the means of
+        :data:`HELD_OUT_METRICS`; with ``record.mcap`` / ``record.rrd`` the episodes are also written under
+        ``recordings/``."""
         rec = self.cfg.record
         recording = rec.mcap or rec.rrd
-        results = []
+        batches, metrics = [], []
         for parts, scenarios in self.eval_sets:
-            env = SFWEnv(parts, device=self.cfg.device, trace_candidates=recording)
+            env = SFWEnv(parts, device=self.cfg.device, trace=True, trace_candidates=recording)
             with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-                batch = run_episodes(env, policy, scenarios, self.cfg.evaluation.max_agent_steps or None)
-            results.append(batch)
+                batch, m = evaluate_episodes(env, policy, scenarios, self.cfg.evaluation.max_agent_steps or None,
+                                             progress=f"{prefix} at {self.frames} frames")
+            batches.append(batch)
+            metrics.append(m)
             if recording:
                 from sfw_rl.record import write_batch
 
                 write_batch(batch, self.run_dir / "recordings" / f"{prefix}_{self.frames:08d}", mcap=rec.mcap,
                             rrd=rec.rrd, max_episodes=rec.max_episodes, methods=[prefix] * len(scenarios),
-                            meta={"frames": self.frames})
-        cat = lambda f: torch.cat([f(r).float() for r in results])  # noqa: E731
-        return {f"{prefix}/success": cat(lambda r: r.success).mean().item(),
-                f"{prefix}/collision": cat(lambda r: r.collision).mean().item(),
-                f"{prefix}/return": cat(lambda r: r.episode_return).mean().item()}
+                            metrics=m, meta={"frames": self.frames})
+        cat = lambda f: torch.cat([f(r).float() for r in batches])  # noqa: E731
+        out = {f"{prefix}/success": cat(lambda r: r.success).mean().item(),
+               f"{prefix}/collision": cat(lambda r: r.collision).mean().item(),
+               f"{prefix}/return": cat(lambda r: r.episode_return).mean().item()}
+        for key in HELD_OUT_METRICS:  # NaN-aware, as the evaluation tables average (e.g. time to goal)
+            out[f"{prefix}/{key}"] = torch.cat([m[key].float().cpu() for m in metrics]).nanmean().item()
+        return out
 
     def evaluate(self) -> dict[str, float]:
         return self._held_out(lambda td: self.actor(td.clone()).get("action"), "eval")

@@ -37,6 +37,10 @@ def test_smoke_trains_checkpoints_and_evaluates(tmp_path):
     final = json.loads(state["history"])[-1]
     assert final["frames"] == 128 and final["eval/return"] == pytest.approx(summary["eval/return"])
     assert summary["baseline_sfw/return"] != summary["eval/return"]
+    # the held-out evaluation is evaluate's path: the same metric names, path length and recoveries always set
+    for prefix in ("eval", "baseline_sfw"):
+        assert summary[f"{prefix}/path_length"] > 0 and summary[f"{prefix}/recoveries"] >= 0
+        assert {f"{prefix}/{k}" for k in ("time_to_goal", "sw_step", "person_collisions")} <= summary.keys()
     assert "checkpoint:" in r.stdout and "run folder:" in r.stdout
     best = load_checkpoint(out / "checkpoints" / "best.pt")
     assert best["frames"] in (64, 128)

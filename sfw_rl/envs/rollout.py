@@ -66,6 +66,19 @@ def constant_weights(weights: torch.Tensor) -> WeightPolicy:
     return policy
 
 
+def evaluate_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_agent_steps: int | None = None,
+                      draw: torch.Tensor | None = None,
+                      progress: str | None = None) -> tuple[EpisodeBatch, dict[str, torch.Tensor]]:
+    """The one evaluation path of ``train`` (periodic and final) and ``evaluate``: :func:`run_episodes` on a
+    traced env, then every metric of :data:`sfw_rl.metrics.METRIC_KEYS` per row [B]."""
+    from sfw_rl.metrics import episode_metrics
+
+    if not env.trace_enabled:
+        raise ValueError("evaluate_episodes: the env must trace (SFWEnv(..., trace=True)) for the metrics")
+    batch = run_episodes(env, policy, scenario, max_agent_steps, draw, progress)
+    return batch, episode_metrics(batch)
+
+
 def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_agent_steps: int | None = None,
                  draw: torch.Tensor | None = None, progress: str | None = None) -> EpisodeBatch:
     """Reset every row to ``scenario`` [B] and step until all rows are done (no auto-reset). Rows with the same
