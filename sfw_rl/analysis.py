@@ -24,9 +24,9 @@ import torch  # noqa: E402
 from hydra import compose, initialize_config_dir  # noqa: E402
 from omegaconf import OmegaConf  # noqa: E402
 
-from sfw_rl.checkpoint import CheckpointError  # noqa: E402
 from sfw_rl.constants import WEIGHT_NAMES  # noqa: E402
 from sfw_rl.envs.trace import EpisodeTrace  # noqa: E402
+from sfw_rl.runs.checkpoint import CheckpointError  # noqa: E402
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 DIST_BINS = (0.0, 1.0, 1.5, 2.0, 3.0, 5.0, float("inf"))  # m to the closest person (inf: nobody in range)
@@ -58,7 +58,7 @@ def binned(values: np.ndarray, key: np.ndarray, edges: tuple[float, ...]) -> lis
 
 def analyse(checkpoint: str, scenario: str = "validation", runs: int = 1) -> dict:
     from sfw_rl.evaluate import adopt_policy_observation, evaluate_world
-    from sfw_rl.policy_io import load_policy_and_config
+    from sfw_rl.runs.policy_io import load_policy_and_config
     from sfw_rl.worlds.generator import resolve_scenarios
 
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):

@@ -20,7 +20,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from sfw_rl.checkpoint import CheckpointError, load_checkpoint  # noqa: E402
+from sfw_rl.runs.checkpoint import CheckpointError, load_checkpoint  # noqa: E402
 
 
 def run_curve(run: Path, key: str = "eval/success") -> tuple[np.ndarray, np.ndarray, float | None]:

@@ -22,14 +22,14 @@ from tensordict import TensorDictBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from sfw_rl.baselines import StallRule, oracle_choice
-from sfw_rl.checkpoint import CheckpointError
 from sfw_rl.config import METHODS, ORACLE, EvaluateConfig, register
 from sfw_rl.constants import DWA_WEIGHTS, SFW_WEIGHTS
 from sfw_rl.envs.config import WeightsConfig
 from sfw_rl.envs.rollout import EpisodeBatch, evaluate_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
-from sfw_rl.policy_io import OBSERVATION_ENV_KEYS, load_policy_and_config
-from sfw_rl.report import write_report
+from sfw_rl.results.report import write_report
+from sfw_rl.runs.checkpoint import CheckpointError
+from sfw_rl.runs.policy_io import OBSERVATION_ENV_KEYS, load_policy_and_config
 from sfw_rl.sim.world import Scenario, World
 from sfw_rl.worlds.generator import resolve_scenarios
 

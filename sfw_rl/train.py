@@ -34,11 +34,11 @@ from tqdm import tqdm
 
 from sfw_rl.agent.algorithms import make_algorithm
 from sfw_rl.agent.replay import MemmapReplay, ReplayBufferError
-from sfw_rl.checkpoint import BEST, CheckpointError, load_checkpoint, resolve_checkpoint, save_checkpoint
 from sfw_rl.config import TrainConfig, register, validate_train
 from sfw_rl.envs.rollout import constant_weights, evaluate_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
-from sfw_rl.logging_utils import make_logger
+from sfw_rl.runs.checkpoint import BEST, CheckpointError, load_checkpoint, resolve_checkpoint, save_checkpoint
+from sfw_rl.runs.logging_utils import make_logger
 from sfw_rl.worlds.config import ScenarioConfig
 from sfw_rl.worlds.generator import resolve_scenarios
 
@@ -47,7 +47,7 @@ register()
 # the held-out evaluation's randomisation seed: the same for every training seed, so the runs of a seed
 # sweep are scored on exactly the same episodes
 EVAL_SEED = 1_000_003
-# metrics (sfw_rl.metrics names) that every held-out evaluation logs beside success, collision and return
+# metrics (sfw_rl.results.metrics names) that every held-out evaluation logs beside success, collision and return
 HELD_OUT_METRICS = ("time_to_goal", "path_length", "sw_step", "person_collisions", "recoveries")
 
 

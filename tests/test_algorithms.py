@@ -24,10 +24,10 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from sfw_rl.agent.config import AgentConfig, TD3Config
 from sfw_rl.agent.ppo import PPOAlgorithm
 from sfw_rl.agent.td3 import TD3Algorithm
-from sfw_rl.checkpoint import CheckpointError, load_checkpoint
 from sfw_rl.config import register, validate_train
 from sfw_rl.export.exporter import ExportConfig, export
-from sfw_rl.policy_io import load_policy_and_config
+from sfw_rl.runs.checkpoint import CheckpointError, load_checkpoint
+from sfw_rl.runs.policy_io import load_policy_and_config
 from sfw_rl.train import Trainer, make_env, train_parts
 from tests.test_resume import assert_tree_equal
 

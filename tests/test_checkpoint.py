@@ -7,7 +7,7 @@ import os
 import pytest
 import torch
 
-from sfw_rl.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from sfw_rl.runs.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 
 
 class NotAllowed:

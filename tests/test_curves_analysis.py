@@ -9,10 +9,10 @@ import pytest
 import torch
 
 from sfw_rl.analysis import binned, cycle_features
-from sfw_rl.checkpoint import CheckpointError, save_checkpoint
 from sfw_rl.curves import main as curves_main
 from sfw_rl.curves import run_curve
 from sfw_rl.envs.trace import EpisodeTrace
+from sfw_rl.runs.checkpoint import CheckpointError, save_checkpoint
 
 
 def _run(tmp_path, name, history, baseline=None):

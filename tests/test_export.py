@@ -17,12 +17,12 @@ from torchrl.data import Bounded
 
 from sfw_rl.agent.config import AgentConfig
 from sfw_rl.agent.sac import make_actor
-from sfw_rl.checkpoint import save_checkpoint
 from sfw_rl.constants import STATIC_BEST_WEIGHTS
 from sfw_rl.envs.config import WeightsConfig
 from sfw_rl.export import ExportError, WeightPolicy
 from sfw_rl.export.exporter import ExportConfig, ObservationSpec, export, random_observations, torch_weights
-from sfw_rl.policy_io import load_policy
+from sfw_rl.runs.checkpoint import save_checkpoint
+from sfw_rl.runs.policy_io import load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 W = WeightsConfig()

@@ -9,7 +9,7 @@ import pytest
 import torch
 from torch import Tensor
 
-from sfw_rl.metrics import (
+from sfw_rl.results.metrics import (
     METRIC_KEYS,
     Trajectories,
     aggregate,

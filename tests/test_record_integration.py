@@ -13,9 +13,9 @@ from sfw_rl.envs.config import EnvConfig
 from sfw_rl.envs.rollout import constant_weights, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
 from sfw_rl.envs.trace import EpisodeTrace
-from sfw_rl.metrics import episode_metrics
 from sfw_rl.record import read_episode
 from sfw_rl.record.from_batch import MAX_CANDIDATES, episode_records, write_batch
+from sfw_rl.results.metrics import episode_metrics
 from sfw_rl.sim.world import PedestrianSpec, Randomisation, load_world
 from tests.test_record import _rrd_steps
 

@@ -8,10 +8,10 @@ import torch
 from sfw_rl.envs.config import EnvConfig
 from sfw_rl.envs.rollout import constant_weights, run_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
-from sfw_rl.metrics import episode_metrics
 from sfw_rl.planner import PlannerConfig
 from sfw_rl.planner.recovery import FAILED, NONE, RECOVERY, RETRY, Recovery
 from sfw_rl.record.from_batch import episode_records
+from sfw_rl.results.metrics import episode_metrics
 from sfw_rl.sim.world import parse_world
 from tests.conftest import room_world
 

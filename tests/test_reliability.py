@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 import torch
 
-from sfw_rl.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from sfw_rl.record import read_episode
+from sfw_rl.runs.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 
 pytestmark = pytest.mark.integration  # subprocess runs of the apps: see pyproject markers
 

@@ -17,10 +17,10 @@ from torchrl.data import Bounded
 
 from sfw_rl.agent.config import AgentConfig
 from sfw_rl.agent.sac import make_actor
-from sfw_rl.checkpoint import CheckpointError, save_checkpoint
-from sfw_rl.metrics import METRIC_KEYS
-from sfw_rl.policy_io import load_policy
-from sfw_rl.report import write_report
+from sfw_rl.results.metrics import METRIC_KEYS
+from sfw_rl.results.report import write_report
+from sfw_rl.runs.checkpoint import CheckpointError, save_checkpoint
+from sfw_rl.runs.policy_io import load_policy
 from sfw_rl.sweep_summary import main as sweep_main
 from sfw_rl.sweep_summary import rank
 

@@ -25,9 +25,9 @@ from omegaconf import OmegaConf
 
 from sfw_rl.agent.replay import MemmapReplay
 from sfw_rl.agent.sac import Learner
-from sfw_rl.checkpoint import CheckpointError, load_checkpoint
 from sfw_rl.config import register
-from sfw_rl.policy_io import load_policy
+from sfw_rl.runs.checkpoint import CheckpointError, load_checkpoint
+from sfw_rl.runs.policy_io import load_policy
 from sfw_rl.train import Trainer
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from sfw_rl.evaluate import EvaluateConfig, adopt_policy_observation, evaluate_world
-from sfw_rl.policy_io import load_policy_and_config
+from sfw_rl.runs.policy_io import load_policy_and_config
 from sfw_rl.worlds.config import EpisodeRef, ScenarioConfig
 from sfw_rl.worlds.generator import resolve_scenarios
 

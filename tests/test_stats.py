@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from sfw_rl.stats import bootstrap_ci
+from sfw_rl.results.stats import bootstrap_ci
 
 
 def _sample(n: int, seed: int = 1) -> np.ndarray:
@@ -46,7 +46,7 @@ def test_degenerate_inputs() -> None:
 
 
 def test_stratified_bootstrap_matches_mean_of_group_means_and_brackets_it():
-    from sfw_rl.stats import stratified_bootstrap_ci
+    from sfw_rl.results.stats import stratified_bootstrap_ci
 
     groups = [np.array([1.0, 1.0, 0.0, 1.0]), np.array([0.0, 0.0]), np.array([np.nan]), np.array([5.0, 7.0])]
     mean, lo, hi = stratified_bootstrap_ci(groups, n_boot=500, seed=3)
@@ -102,7 +102,7 @@ def test_every_value_is_resampled_including_the_last() -> None:
 
 
 def test_stratified_hand_case_constant_groups_of_different_sizes() -> None:
-    from sfw_rl.stats import stratified_bootstrap_ci
+    from sfw_rl.results.stats import stratified_bootstrap_ci
 
     # every resample of a constant group has that constant as its mean, so the mean of group means is
     # always (10 + 0) / 2 = 5: a degenerate interval [5, 5]. Pooling the 10 runs would give mean 1.
@@ -111,7 +111,7 @@ def test_stratified_hand_case_constant_groups_of_different_sizes() -> None:
 
 
 def test_stratified_hand_case_one_group_varies() -> None:
-    from sfw_rl.stats import stratified_bootstrap_ci
+    from sfw_rl.results.stats import stratified_bootstrap_ci
 
     # group A constant 2; group B = {0, 1}: its resampled mean is 0, 0.5, 1 with probability 1/4, 1/2, 1/4,
     # so the mean of group means is 1, 1.25, 1.5; the 2.5% and 97.5% quantiles are 1 and 1.5
@@ -121,7 +121,7 @@ def test_stratified_hand_case_one_group_varies() -> None:
 
 
 def test_stratified_interval_resamples_within_groups_only() -> None:
-    from sfw_rl.stats import stratified_bootstrap_ci
+    from sfw_rl.results.stats import stratified_bootstrap_ci
 
     # two groups far apart: resampling the pooled runs would mix them and vary the mean of group means by
     # a lot; within groups the spread is that of each group's own mean
@@ -142,7 +142,7 @@ def test_stratified_interval_resamples_within_groups_only() -> None:
 
 
 def test_defaults_are_1000_resamples_seed_0_and_95_percent() -> None:
-    from sfw_rl.stats import stratified_bootstrap_ci
+    from sfw_rl.results.stats import stratified_bootstrap_ci
 
     x = np.random.default_rng(21).exponential(2.0, size=25)  # continuous: resampled means (almost) never tie
     idx = np.random.default_rng(0).integers(0, len(x), size=(1000, len(x)))
@@ -154,7 +154,7 @@ def test_defaults_are_1000_resamples_seed_0_and_95_percent() -> None:
 
 @pytest.mark.parametrize("name", ["bootstrap_ci", "stratified_bootstrap_ci"])
 def test_argument_checks(name) -> None:
-    import sfw_rl.stats as stats
+    import sfw_rl.results.stats as stats
 
     f = getattr(stats, name)
     data = [1.0, 2.0, 4.0] if name == "bootstrap_ci" else [[1.0, 2.0, 4.0]]
@@ -168,7 +168,7 @@ def test_argument_checks(name) -> None:
 
 
 def test_float32_and_grad_inputs_are_computed_in_double() -> None:
-    from sfw_rl.stats import stratified_bootstrap_ci
+    from sfw_rl.results.stats import stratified_bootstrap_ci
 
     x32 = np.array([0.1, 0.7, 0.3, 1e4, 2.2, 0.9], dtype=np.float32)
     as64 = [float(v) for v in x32]
@@ -181,7 +181,7 @@ def test_float32_and_grad_inputs_are_computed_in_double() -> None:
 
 
 def test_seed_interval_is_the_student_t_interval():
-    from sfw_rl.stats import seed_interval, t_quantile_975
+    from sfw_rl.results.stats import seed_interval, t_quantile_975
 
     # 3 seeds 70, 80, 90: mean 80, sd 10, half width 4.303 * 10 / sqrt(3) = 24.843
     m, lo, hi = seed_interval([70.0, 80.0, 90.0])

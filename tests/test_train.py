@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from sfw_rl.checkpoint import load_checkpoint
-from sfw_rl.policy_io import load_policy
+from sfw_rl.runs.checkpoint import load_checkpoint
+from sfw_rl.runs.policy_io import load_policy
 
 pytestmark = pytest.mark.integration  # subprocess runs of the apps: see pyproject markers
 

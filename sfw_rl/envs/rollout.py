@@ -70,8 +70,8 @@ def evaluate_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor,
                       draw: torch.Tensor | None = None,
                       progress: str | None = None) -> tuple[EpisodeBatch, dict[str, torch.Tensor]]:
     """The one evaluation path of ``train`` (periodic and final) and ``evaluate``: :func:`run_episodes` on a
-    traced env, then every metric of :data:`sfw_rl.metrics.METRIC_KEYS` per row [B]."""
-    from sfw_rl.metrics import episode_metrics
+    traced env, then every metric of :data:`sfw_rl.results.metrics.METRIC_KEYS` per row [B]."""
+    from sfw_rl.results.metrics import episode_metrics
 
     if not env.trace_enabled:
         raise ValueError("evaluate_episodes: the env must trace (SFWEnv(..., trace=True)) for the metrics")

@@ -17,7 +17,7 @@ from hydra.core.config_store import ConfigStore
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
-from sfw_rl.checkpoint import CheckpointError
+from sfw_rl.runs.checkpoint import CheckpointError
 
 from .exporter import ExportConfig, export
 from .runtime import ExportError

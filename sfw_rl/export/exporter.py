@@ -21,12 +21,12 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from sfw_rl.checkpoint import CheckpointError, load_checkpoint, resolve_checkpoint
 from sfw_rl.constants import DWA_WEIGHTS, SFW_WEIGHTS, STATIC_BEST_WEIGHTS
 from sfw_rl.envs.config import WEIGHT_NAMES, EnvConfig, WeightsConfig
 from sfw_rl.envs.observation import MotionScale, normalise, observation_size
 from sfw_rl.planner.config import PlannerConfig
-from sfw_rl.policy_io import load_policy_and_config
+from sfw_rl.runs.checkpoint import CheckpointError, load_checkpoint, resolve_checkpoint
+from sfw_rl.runs.policy_io import load_policy_and_config
 from sfw_rl.sim.config import SimConfig
 
 FORMATS = ("onnx", "torchscript")

@@ -102,7 +102,7 @@ def episode_records(
     """One :class:`EpisodeRecord` per chosen row (default: all), holding only that row's valid steps.
 
     ``methods`` names the method of every batch row ([B] strings), ``metrics`` maps names to per-row
-    tensors [B] (e.g. from :func:`sfw_rl.metrics.compute_metrics`), ``meta`` is the run's config as a
+    tensors [B] (e.g. from :func:`sfw_rl.results.metrics.compute_metrics`), ``meta`` is the run's config as a
     nested dict; each record's ``meta`` holds it under ``config`` next to world, scenario, method and
     the batch ``row``. The outcome (success, collision, timeout, return, time) is always in the metrics.
     ``max_candidates`` keeps only the cheapest candidates of each step (rejected ones last), see

@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from sfw_rl.metrics import PROXEMICS_BANDS  # noqa: E402
+from sfw_rl.results.metrics import PROXEMICS_BANDS  # noqa: E402
 from sfw_rl.sim.world import load_world  # noqa: E402
 from sfw_rl.worlds.generator import world_file  # noqa: E402
 from sfw_rl.worlds.render import draw_map  # noqa: E402

@@ -10,8 +10,8 @@ from typing import TYPE_CHECKING
 
 import torch
 
-from sfw_rl.metrics import PROXEMICS_BANDS
-from sfw_rl.stats import seed_interval, stratified_bootstrap_ci
+from sfw_rl.results.metrics import PROXEMICS_BANDS
+from sfw_rl.results.stats import seed_interval, stratified_bootstrap_ci
 
 if TYPE_CHECKING:
     from sfw_rl.evaluate import EvaluateConfig, WorldResult
@@ -153,7 +153,7 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
                          for a in seeds}}
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
     if cfg.plots:
-        from sfw_rl.plots import proxemics_chart, trajectory_plots
+        from sfw_rl.results.plots import proxemics_chart, trajectory_plots
 
         proxemics_chart(rows, methods, out_dir / "proxemics.png")
         trajectory_plots(results, cfg.plot_episodes or episodes[:4], out_dir)

@@ -11,8 +11,8 @@ from torchrl.data import Bounded
 
 from sfw_rl.agent.algorithms import make_policy_actor
 from sfw_rl.agent.config import ALGORITHMS, AgentConfig
-from sfw_rl.checkpoint import CheckpointError, load_checkpoint, resolve_checkpoint
 from sfw_rl.envs.observation import observation_size
+from sfw_rl.runs.checkpoint import CheckpointError, load_checkpoint, resolve_checkpoint
 
 # the env settings an actor's observation depends on: an evaluation must build its env with the values the
 # policy was trained with, whatever its own config says (envs/observation.py)
