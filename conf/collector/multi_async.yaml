@@ -1,3 +1,3 @@
 # Collection with TorchRL's MultiAsyncCollector (`workers` processes, batches as they come).
-# frames_per_batch, total_frames and workers keep the defaults of sfw_rl/agent/config.py:CollectorConfig.
+# frames_per_batch, total_frames and workers keep the defaults of sfw_rl/config.py:CollectorConfig.
 kind: multi_async

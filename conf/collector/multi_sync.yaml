@@ -1,3 +1,3 @@
 # Collection with TorchRL's MultiSyncCollector (`workers` processes, batches gathered together).
-# frames_per_batch, total_frames and workers keep the defaults of sfw_rl/agent/config.py:CollectorConfig.
+# frames_per_batch, total_frames and workers keep the defaults of sfw_rl/config.py:CollectorConfig.
 kind: multi_sync

@@ -1,3 +1,3 @@
 # Collection with TorchRL's Collector over one batched env in this process.
-# frames_per_batch, total_frames and workers keep the defaults of sfw_rl/agent/config.py:CollectorConfig.
+# frames_per_batch, total_frames and workers keep the defaults of sfw_rl/config.py:CollectorConfig.
 kind: single
