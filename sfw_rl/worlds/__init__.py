@@ -4,7 +4,7 @@ scenarios for the first world, the ``scenario`` config group's schema, and PNG r
 ``python -m sfw_rl.worlds --help`` lists, renders and checks them; ``docs/worlds.md`` describes them.
 """
 
-from .config import EpisodeRef, GeneratorConfig, PatternWeights, RandomisationConfig, ScenarioConfig
+from .config import EpisodeRef, GeneratedRandomisation, GeneratorConfig, PatternWeights, ScenarioConfig
 from .crowd import CrowdConfig, CrowdGenerator
 from .generator import (
     PAPER_EPISODES,
@@ -22,7 +22,7 @@ __all__ = [
     "EpisodeRef",
     "GeneratorConfig",
     "PatternWeights",
-    "RandomisationConfig",
+    "GeneratedRandomisation",
     "ScenarioConfig",
     "ScenarioGenerator",
     "holdout_conflict",

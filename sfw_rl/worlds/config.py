@@ -26,8 +26,9 @@ class PatternWeights:
 
 
 @dataclass
-class RandomisationConfig:
-    """Per-reset ranges written into every generated scenario (same keys as the world format)."""
+class GeneratedRandomisation:
+    """Per-reset ranges the generator writes into every scenario it makes (the same keys as a world file's
+    ``randomisation``, which :class:`sfw_rl.sim.world.Randomisation` reads; these are the generator's defaults)."""
 
     start_jitter: float = 0.15
     start_yaw_jitter: float = 0.1
@@ -76,7 +77,7 @@ class GeneratorConfig:
     holdout: list[str] = field(default_factory=lambda: [f"ep{i:02d}" for i in range(1, 7)])
     holdout_tolerance: float = 1.0  # no start within this of a held-out start while the goal is near its goal
     max_attempts: int = 200  # start/goal draws per scenario before giving up
-    randomisation: RandomisationConfig = field(default_factory=RandomisationConfig)
+    randomisation: GeneratedRandomisation = field(default_factory=GeneratedRandomisation)
 
     def validate(self) -> None:
         """Refuse ranges that would make the generator loop or produce impossible people, with the key's name."""
