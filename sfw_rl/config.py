@@ -90,7 +90,8 @@ class CollectorConfig:
 @dataclass
 class LoggerConfig:
     backend: str = "csv"  # csv | tensorboard | none
-    progress: bool = True  # tqdm progress bar
+    # a tqdm bar (true), plain status lines (false), or null: a bar when stdout is a terminal, else lines
+    progress: bool | None = None
     # without the bar (logs under nohup, CI): one plain status line every this many frames (0 = none)
     print_every_frames: int = 10_000
 

@@ -435,15 +435,17 @@ class RecentSuccess:
 
 
 class Progress:
-    """A tqdm bar for a terminal (``logger.progress``), or one plain status line every
-    ``logger.print_every_frames`` frames for a log file."""
+    """A tqdm bar for a terminal, or one plain status line every ``logger.print_every_frames`` frames
+    for a log file (``logger.progress``: true / false, or null to decide by whether stdout is a terminal),
+    so a redirected log holds lines, not bar redraws joined by carriage returns."""
 
     def __init__(self, cfg: TrainConfig, frames: int):
         self.total = cfg.collector.total_frames
-        self.bar = tqdm(total=self.total, initial=frames, disable=not cfg.logger.progress, unit="frame",
-                        dynamic_ncols=True, file=sys.stdout)
+        bar = cfg.logger.progress if cfg.logger.progress is not None else sys.stdout.isatty()
+        self.bar = tqdm(total=self.total, initial=frames, disable=not bar, unit="frame", dynamic_ncols=True,
+                        file=sys.stdout)
         every = cfg.logger.print_every_frames
-        self.lines = Every(every, frames) if every > 0 and not cfg.logger.progress else None
+        self.lines = Every(every, frames) if every > 0 and not bar else None
 
     def update(self, frames: int, n: int, logs: dict[str, float], last_eval: dict[str, float]) -> None:
         self.bar.update(n)

@@ -1,2 +1,1 @@
 backend: csv
-progress: true

@@ -1,2 +1,1 @@
 backend: tensorboard
-progress: true

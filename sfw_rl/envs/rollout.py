@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -57,6 +58,41 @@ class EpisodeBatch:
         return [self.scene.scenario_names[int(i)] for i in self.scenario.tolist()]
 
 
+class EpisodeProgress:
+    """Finished episodes of an evaluation on stderr: a tqdm bar on a terminal; in a log file one plain line
+    (done of total, elapsed, ETA) every ``every_s`` seconds and at the end, never bar redraws. ``label``
+    None: silent."""
+
+    def __init__(self, label: str | None, total: int, every_s: float = 30.0):
+        self.label, self.total, self.every_s = label, total, every_s
+        self.done, self.start = 0, time.perf_counter()
+        self.last = self.start
+        tty = sys.stderr.isatty()
+        self.bar = tqdm(total=total, desc=label, unit="episode", dynamic_ncols=True, leave=False) \
+            if label is not None and tty else None
+        self.lines = label is not None and not tty
+
+    def update(self, n: int) -> None:
+        self.done += n
+        if self.bar is not None:
+            self.bar.update(n)
+        elif self.lines and time.perf_counter() - self.last >= self.every_s:
+            self._line()
+
+    def _line(self) -> None:
+        self.last = now = time.perf_counter()
+        elapsed = now - self.start
+        eta = elapsed / self.done * (self.total - self.done) if self.done else float("nan")
+        print(f"{self.label}: {self.done}/{self.total} episodes, elapsed {elapsed:.0f} s, ETA {eta:.0f} s",
+              file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+        elif self.lines:
+            self._line()
+
+
 def constant_weights(weights: torch.Tensor) -> WeightPolicy:
     """A policy that always answers the same weights [5] (the static SFW and DWA baselines)."""
 
@@ -98,9 +134,7 @@ def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_
     limit = max_agent_steps or int(time_limit.max().item() / env.parts.env.agent_period) + 2
     finished = torch.zeros(b, dtype=torch.bool, device=env.device)
     out = {k: torch.zeros(b, device=env.device) for k in ("success", "collision", "timeout", "return", "time")}
-    # in a log file (no terminal) one line every 30 s instead of a redraw per step
-    bar = tqdm(total=b, desc=progress, unit="episode", disable=progress is None, dynamic_ncols=True, leave=False,
-               mininterval=0.1 if sys.stderr.isatty() else 30.0)
+    bar = EpisodeProgress(progress, b)
     for _ in range(limit):
         td.set("action", policy(td))
         td = env.step(td)
