@@ -187,3 +187,11 @@ def test_the_env_leaves_its_callers_config_alone():
     a = SFWEnv(parts)
     b = SFWEnv(EnvParts(world=parts.world, sim=parts.sim, env=parts.env, seed=8))
     assert parts.sim.seed == before and (a.sim.cfg.seed, b.sim.cfg.seed) == (7, 8)
+
+
+def test_the_evaluation_path_needs_a_traced_env():
+    from sfw_rl.envs.rollout import evaluate_episodes
+
+    env = SFWEnv(EnvParts(world=load_world("default"), env=EnvConfig(batch_size=1)))
+    with pytest.raises(ValueError, match="must trace"):
+        evaluate_episodes(env, constant_weights(torch.tensor([1.0, 0.6, 0.8, 2.0, 2.0])), torch.zeros(1).long())
