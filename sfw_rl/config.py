@@ -65,7 +65,8 @@ class TaskConfig:
         self.env.validate(self.sim.dt, self.planner.rate_hz)
 
 
-# what the in-training evaluation logs (train.Trainer._held_out with prefix "eval"): best_metric picks from these
+# what best_metric may select by: the in-training evaluation's success, collision rate and return (it logs
+# more, train.HELD_OUT_METRICS, but those can be NaN or better when lower)
 EVAL_KEYS = ("eval/success", "eval/collision", "eval/return")
 
 

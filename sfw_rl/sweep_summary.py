@@ -26,7 +26,7 @@ def rank(sweep_dir: Path) -> list[dict]:
         method, row = next(iter(avg.items()))
         time_s = row["time_to_goal"]
         jobs.append({"folder": str(summary.parent), "weights": cfg["planner"]["weights"], "method": method,
-                     "success": row["success"], "time": time_s if time_s == time_s else math.inf})
+                     "success": row["success"], "time": math.inf if time_s is None or time_s != time_s else time_s})
     return sorted(jobs, key=lambda j: (-j["success"], j["time"]))
 
 

@@ -37,6 +37,7 @@ from sfw_rl.agent.replay import MemmapReplay, ReplayBufferError
 from sfw_rl.config import TrainConfig, register, validate_train
 from sfw_rl.envs.rollout import constant_weights, evaluate_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
+from sfw_rl.results.metrics import aggregate, json_safe
 from sfw_rl.runs.checkpoint import BEST, CheckpointError, load_checkpoint, resolve_checkpoint, save_checkpoint
 from sfw_rl.runs.logging_utils import make_logger
 from sfw_rl.worlds.config import ScenarioConfig
@@ -231,7 +232,8 @@ class Trainer:
             env = SFWEnv(parts, device=self.cfg.device, trace=True, trace_candidates=recording)
             with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
                 batch, m = evaluate_episodes(env, policy, scenarios, self.cfg.evaluation.max_agent_steps or None,
-                                             progress=f"{prefix} at {self.frames} frames")
+                                             progress=f"{prefix} at {self.frames} frames",
+                                             progress_bar=self.cfg.logger.progress)
             batches.append(batch)
             metrics.append(m)
             if recording:
@@ -244,8 +246,10 @@ class Trainer:
         out = {f"{prefix}/success": cat(lambda r: r.success).mean().item(),
                f"{prefix}/collision": cat(lambda r: r.collision).mean().item(),
                f"{prefix}/return": cat(lambda r: r.episode_return).mean().item()}
-        for key in HELD_OUT_METRICS:  # NaN-aware, as the evaluation tables average (e.g. time to goal)
-            out[f"{prefix}/{key}"] = torch.cat([m[key].float().cpu() for m in metrics]).nanmean().item()
+        # averaged as evaluate's tables average them (results.metrics.aggregate: time, path and SW_step over the
+        # successful episodes only; NaN, written as null, when there is none)
+        joined = aggregate({k: torch.cat([m[k].cpu() for m in metrics]) for k in ("success", *HELD_OUT_METRICS)})
+        out |= {f"{prefix}/{k}": joined[k] for k in HELD_OUT_METRICS}
         return out
 
     def evaluate(self) -> dict[str, float]:
@@ -391,7 +395,7 @@ class Trainer:
         ckpt = self.save()
         summary = {"frames": self.frames, "updates": self.updates, "checkpoint": str(ckpt),
                    "logs": str(self.logger.path), "wall_s": time.perf_counter() - start, **baseline, **final}
-        (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+        (self.run_dir / "summary.json").write_text(json.dumps(json_safe(summary), indent=2))
         return summary
 
     def train_stats(self, batch, recent: RecentSuccess, elapsed: float) -> dict[str, float]:

@@ -238,3 +238,11 @@ def test_several_policies_get_a_row_over_seeds(tmp_path):
     table = {r["method"]: r for r in csv.DictReader(open(tmp_path / "table.csv")) if r["episode"] == "average"}
     assert float(table["sfw_sac (2 seeds)"]["Success %"]) == pytest.approx(125 / 3)
     assert "**sfw_sac (2 seeds)**: mean over seeds" in (tmp_path / "table.md").read_text()
+
+
+def test_summaries_are_strict_json():
+    from sfw_rl.results.metrics import json_safe
+
+    got = json_safe({"a": math.nan, "b": [1.0, math.inf, {"c": -math.inf}], "d": "x", "e": 2, "f": (0.5,)})
+    assert got == {"a": None, "b": [1.0, None, {"c": None}], "d": "x", "e": 2, "f": [0.5]}
+    json.loads(json.dumps(got), parse_constant=lambda c: pytest.fail(f"non-strict JSON constant {c}"))

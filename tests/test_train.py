@@ -37,10 +37,14 @@ def test_smoke_trains_checkpoints_and_evaluates(tmp_path):
     final = json.loads(state["history"])[-1]
     assert final["frames"] == 128 and final["eval/return"] == pytest.approx(summary["eval/return"])
     assert summary["baseline_sfw/return"] != summary["eval/return"]
-    # the held-out evaluation is evaluate's path: the same metric names, path length and recoveries always set
+    # the held-out evaluation is evaluate's path: the same metric names, averaged as evaluate's tables
+    # (time, path and SW over the successful episodes: null, strict JSON, when none succeeded)
     for prefix in ("eval", "baseline_sfw"):
-        assert summary[f"{prefix}/path_length"] > 0 and summary[f"{prefix}/recoveries"] >= 0
-        assert {f"{prefix}/{k}" for k in ("time_to_goal", "sw_step", "person_collisions")} <= summary.keys()
+        assert summary[f"{prefix}/recoveries"] >= 0 and summary[f"{prefix}/person_collisions"] >= 0
+        succeeded = summary[f"{prefix}/success"] > 0
+        for key in ("time_to_goal", "path_length", "sw_step"):
+            assert (summary[f"{prefix}/{key}"] is None) == (not succeeded), (prefix, key)
+    assert "NaN" not in (out / "summary.json").read_text()
     assert "checkpoint:" in r.stdout and "run folder:" in r.stdout
     best = load_checkpoint(out / "checkpoints" / "best.pt")
     assert best["frames"] in (64, 128)

@@ -13,7 +13,7 @@ from torchrl.envs.utils import step_mdp
 from tqdm import tqdm
 
 from .sfw_env import SFWEnv
-from .trace import EpisodeScene, EpisodeTrace
+from .trace import BatchScene, EpisodeTrace
 
 WeightPolicy = Callable[[TensorDictBase], torch.Tensor]
 
@@ -33,7 +33,7 @@ class EpisodeBatch:
     time_limit: torch.Tensor
     paths: list  # [B] global paths (numpy [N,2]) as planned at the reset
     people_radius: torch.Tensor  # [B,P]
-    scene: EpisodeScene
+    scene: BatchScene
     trace: EpisodeTrace | None = None
 
     def select(self, rows: torch.Tensor) -> EpisodeBatch:
@@ -61,13 +61,13 @@ class EpisodeBatch:
 class EpisodeProgress:
     """Finished episodes of an evaluation on stderr: a tqdm bar on a terminal; in a log file one plain line
     (done of total, elapsed, ETA) every ``every_s`` seconds and at the end, never bar redraws. ``label``
-    None: silent."""
+    None: silent. ``bar``: force the bar (True) or the lines (False); None decides by the terminal."""
 
-    def __init__(self, label: str | None, total: int, every_s: float = 30.0):
+    def __init__(self, label: str | None, total: int, every_s: float = 30.0, bar: bool | None = None):
         self.label, self.total, self.every_s = label, total, every_s
         self.done, self.start = 0, time.perf_counter()
         self.last = self.start
-        tty = sys.stderr.isatty()
+        tty = sys.stderr.isatty() if bar is None else bool(bar)
         self.bar = tqdm(total=total, desc=label, unit="episode", dynamic_ncols=True, leave=False) \
             if label is not None and tty else None
         self.lines = label is not None and not tty
@@ -103,23 +103,25 @@ def constant_weights(weights: torch.Tensor) -> WeightPolicy:
 
 
 def evaluate_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_agent_steps: int | None = None,
-                      draw: torch.Tensor | None = None,
-                      progress: str | None = None) -> tuple[EpisodeBatch, dict[str, torch.Tensor]]:
+                      draw: torch.Tensor | None = None, progress: str | None = None,
+                      progress_bar: bool | None = None) -> tuple[EpisodeBatch, dict[str, torch.Tensor]]:
     """The one evaluation path of ``train`` (periodic and final) and ``evaluate``: :func:`run_episodes` on a
     traced env, then every metric of :data:`sfw_rl.results.metrics.METRIC_KEYS` per row [B]."""
     from sfw_rl.results.metrics import episode_metrics
 
     if not env.trace_enabled:
         raise ValueError("evaluate_episodes: the env must trace (SFWEnv(..., trace=True)) for the metrics")
-    batch = run_episodes(env, policy, scenario, max_agent_steps, draw, progress)
+    batch = run_episodes(env, policy, scenario, max_agent_steps, draw, progress, progress_bar)
     return batch, episode_metrics(batch)
 
 
 def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_agent_steps: int | None = None,
-                 draw: torch.Tensor | None = None, progress: str | None = None) -> EpisodeBatch:
+                 draw: torch.Tensor | None = None, progress: str | None = None,
+                 progress_bar: bool | None = None) -> EpisodeBatch:
     """Reset every row to ``scenario`` [B] and step until all rows are done (no auto-reset). Rows with the same
     ``draw`` id [B] start from the same randomisation draw (paired comparisons: id = scenario x run).
-    ``progress``: a label for a progress bar of finished episodes (None: no bar)."""
+    ``progress``: a label for the progress of finished episodes (None: silent); ``progress_bar``: a bar
+    (True), plain lines (False) or decided by the terminal (None), see :class:`EpisodeProgress`."""
     env.fixed_scenarios = scenario.to(env.device)
     env.fixed_draws = None if draw is None else draw.to(env.device)
     try:
@@ -134,7 +136,7 @@ def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_
     limit = max_agent_steps or int(time_limit.max().item() / env.parts.env.agent_period) + 2
     finished = torch.zeros(b, dtype=torch.bool, device=env.device)
     out = {k: torch.zeros(b, device=env.device) for k in ("success", "collision", "timeout", "return", "time")}
-    bar = EpisodeProgress(progress, b)
+    bar = EpisodeProgress(progress, b, bar=progress_bar)
     for _ in range(limit):
         td.set("action", policy(td))
         td = env.step(td)
@@ -159,4 +161,4 @@ def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_
     return EpisodeBatch(scenario=scenario.clone(), success=out["success"].bool(), collision=out["collision"].bool(),
                         timeout=out["timeout"].bool(), episode_return=out["return"], time=out["time"], goal=goal,
                         time_limit=time_limit, paths=paths, people_radius=st.ped_radius.clone(),
-                        scene=EpisodeScene.of(env), trace=trace)
+                        scene=BatchScene.of(env), trace=trace)

@@ -2,7 +2,7 @@
 
 ``run_episodes`` returns an :class:`~sfw_rl.envs.rollout.EpisodeBatch` whose ``trace`` is an
 :class:`EpisodeTrace` (time-major ``[T, B, ...]`` tensors, one snapshot per planner cycle taken before the
-cycle's command is applied, plus the final state) and whose ``scene`` is an :class:`EpisodeScene` (walls,
+cycle's command is applied, plus the final state) and whose ``scene`` is an :class:`BatchScene` (walls,
 radii, beam angles, names: what a reader needs to draw or score the episode without the env). Metrics,
 reports, plots, the policy analysis and the recordings read only these two, so none of them reaches into
 a simulator, and a batch can outlive the env that produced it.
@@ -84,7 +84,7 @@ class EpisodeTrace:
 
 
 @dataclass
-class EpisodeScene:
+class BatchScene:
     """What every row of a batch shares: the world's geometry, the robot, the sensor and the names."""
 
     world: str
@@ -99,7 +99,7 @@ class EpisodeScene:
     planner_period: float  # s between snapshots
 
     @classmethod
-    def of(cls, env: SFWEnv) -> EpisodeScene:
+    def of(cls, env: SFWEnv) -> BatchScene:
         sim = env.sim
         return cls(world=sim.world.name, scenario_names=list(sim.bank.names), walls=sim.wt.segments.clone(),
                    circles=sim.wt.circles.clone(), robot_radius=float(sim.cfg.robot.radius),

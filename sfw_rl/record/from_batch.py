@@ -27,7 +27,7 @@ if TYPE_CHECKING:  # only hints: importing sfw_rl.record (e.g. for the view CLI)
     from torch import Tensor
 
     from sfw_rl.envs.rollout import EpisodeBatch
-    from sfw_rl.envs.trace import EpisodeScene, EpisodeTrace
+    from sfw_rl.envs.trace import BatchScene, EpisodeTrace
 
 MAX_CANDIDATES = 12
 """Candidates per planner cycle that :func:`write_batch` keeps by default (the cheapest ones)."""
@@ -35,7 +35,7 @@ _CIRCLE_SIDES = 24  # polygon edges per round obstacle: the recording format onl
 _CONTACT_SLACK = 1e-3  # m; absorbs float32 rounding when re-deriving the simulator's person contact
 
 
-def _walls(scene: EpisodeScene) -> np.ndarray:
+def _walls(scene: BatchScene) -> np.ndarray:
     """Wall segments [S, 4] plus each round obstacle as a polygon, so that both show up in the viewers."""
     segments = scene.walls.detach().cpu().numpy().astype(np.float64)
     circles = scene.circles.detach().cpu().numpy().astype(np.float64)

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import torch
 import torch.nn.functional as F
@@ -305,3 +305,15 @@ def episode_metrics(batch: EpisodeBatch) -> dict[str, Tensor]:
     ))
     m["time_to_goal"] = torch.where(batch.success, batch.time, torch.full_like(batch.time, float("nan")))
     return m
+
+
+def json_safe(obj: Any) -> Any:
+    """``obj`` with every non-finite float (an undefined metric: NaN) as ``None``, nested dicts and lists
+    included, so summary files are strict JSON (``null``) that jq or a browser can read."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [json_safe(v) for v in obj]
+    return obj

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import torch
 
-from sfw_rl.results.metrics import PROXEMICS_BANDS
+from sfw_rl.results.metrics import PROXEMICS_BANDS, json_safe
 from sfw_rl.results.stats import seed_interval, stratified_bootstrap_ci
 
 if TYPE_CHECKING:
@@ -151,7 +151,7 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
                               for a in averages},
                "seeds": {a["method"]: {k: [a[t], *a[f"{t} CI"]] for k, t in zip(keys, titles, strict=True)}
                          for a in seeds}}
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    (out_dir / "summary.json").write_text(json.dumps(json_safe(summary), indent=2))  # NaN (no successful run) -> null
     if cfg.plots:
         from sfw_rl.results.plots import proxemics_chart, trajectory_plots
 
