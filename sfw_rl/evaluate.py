@@ -65,7 +65,6 @@ def sac_label(k: int, n: int) -> str:
 
 def evaluate_world(cfg: EvaluateConfig, world: World, scenarios: list[Scenario], policies: list | None,
                    out_dir: Path | None = None) -> WorldResult:
-    names = [s.name for s in scenarios]
     policies = policies or []
     # (method, scenario, run, k): k is the oracle's grid index (oracle_static runs every grid set, then keeps
     # one per scenario) or the policy index of sfw_sac, -1 otherwise
@@ -125,7 +124,7 @@ def evaluate_world(cfg: EvaluateConfig, world: World, scenarios: list[Scenario],
                     max_episodes=cfg.record.max_episodes, methods=[label(m, k) for m, _, _, k in rows],
                     metrics=metrics,
                     meta={"config": OmegaConf.to_container(OmegaConf.structured(cfg))}, rows=first_runs)
-    return WorldResult(world.name, [names[si] for _, si, _, _ in rows], [label(m, k) for m, _, _, k in rows],
+    return WorldResult(world.name, batch.names, [label(m, k) for m, _, _, k in rows],
                        [r for _, _, r, _ in rows], batch, metrics)
 
 
