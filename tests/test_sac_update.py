@@ -32,11 +32,11 @@ def batch(n: int = 16, seed: int = 1) -> dict:
             "terminated": torch.rand(n, generator=g) < 0.3, "discount": torch.full((n,), 0.99)}
 
 
-def torchrl_loss(sac: SAC, cfg: AgentConfig) -> SACLoss:
+def torchrl_loss(sac: SAC, cfg: AgentConfig, loss_function: str = "l2") -> SACLoss:
     """TorchRL's SACLoss over the same actor, with the ensemble's weights copied into its vmapped critics."""
     net = MLP(in_features=OBS + ACT, out_features=1, num_cells=list(cfg.hidden), activation_class=torch.nn.ReLU)
     loss = SACLoss(actor_network=sac.actor, qvalue_network=ValueOperator(net, in_keys=["observation", "action"]),
-                   num_qvalue_nets=2, loss_function="l2", alpha_init=cfg.alpha_init, delay_qvalue=True)
+                   num_qvalue_nets=2, loss_function=loss_function, alpha_init=cfg.alpha_init, delay_qvalue=True)
     loss.make_value_estimator(gamma=0.99)
     for params, critic in ((loss.qvalue_network_params, sac.critic), (loss.target_qvalue_network_params,
                                                                         sac.critic_target)):
@@ -46,11 +46,13 @@ def torchrl_loss(sac: SAC, cfg: AgentConfig) -> SACLoss:
     return loss
 
 
-def test_losses_and_gradients_equal_torchrl_sacloss():
-    cfg = AgentConfig(hidden=[32, 32])
+@pytest.mark.parametrize("critic_loss", ["l2", "smooth_l1"])
+def test_losses_and_gradients_equal_torchrl_sacloss(critic_loss):
+    cfg = AgentConfig(hidden=[32, 32], critic_loss=critic_loss)
     sac = make_sac(cfg)
-    loss = torchrl_loss(sac, cfg)
+    loss = torchrl_loss(sac, cfg, critic_loss)
     b = batch()
+    b["reward"] = b["reward"] * 3  # Huber's linear part (|error| > 1) is exercised too
     td = TensorDict({"observation": b["observation"], "action": b["action"],
                      "next": {"observation": b["next_observation"], "reward": b["reward"][:, None],
                               "done": b["terminated"][:, None], "terminated": b["terminated"][:, None]}},
@@ -109,6 +111,41 @@ def test_terminated_rows_do_not_bootstrap_and_discount_is_per_row():
     y = torch.tensor([1.0, 2.0, 3.0 + 0.5 * v[2].item(), 4.0])
     expected = ((q - y) ** 2).mean(-1).sum(0)
     torch.testing.assert_close(q_l.detach(), expected, rtol=1e-5, atol=1e-5)
+
+
+def test_huber_bounds_the_critic_gradient_of_a_spike_and_reward_scale_scales_the_target():
+    b = batch(8)
+    b["reward"] = torch.zeros(8)
+    b["reward"][0] = -400.0  # one collision in the batch
+    grads = {}
+    for loss in ("l2", "smooth_l1"):
+        sac = make_sac(AgentConfig(hidden=[16], critic_loss=loss))
+        torch.manual_seed(0)
+        _, q_l, *_ = sac.losses(*(b[k] for k in ("observation", "action", "reward", "next_observation",
+                                                 "terminated", "discount")))
+        grads[loss] = torch.autograd.grad(q_l, [sac.critic.biases[-1]])[0].abs().max().item()
+    # output bias = sum over the batch of d loss / d q: squared error ~ 2 * 400 / 8 from the spike alone;
+    # Huber's per-row slope is at most 1 / 8, so at most 1 over the 8 rows
+    assert grads["l2"] > 90 and grads["smooth_l1"] <= 1 + 1e-6
+    # reward_scale c in the target = rewards multiplied by c in the batch
+    scaled = make_sac(AgentConfig(hidden=[16], reward_scale=0.1))
+    plain = make_sac(AgentConfig(hidden=[16]))
+    b2 = dict(b, reward=b["reward"] * 0.1)
+    torch.manual_seed(0)
+    out_scaled = scaled.losses(*(b[k] for k in ("observation", "action", "reward", "next_observation",
+                                                "terminated", "discount")))
+    torch.manual_seed(0)
+    out_plain = plain.losses(*(b2[k] for k in ("observation", "action", "reward", "next_observation",
+                                               "terminated", "discount")))
+    for x, y in zip(out_scaled, out_plain, strict=True):
+        torch.testing.assert_close(x, y)
+
+
+@pytest.mark.parametrize("bad", [{"critic_loss": "l1"}, {"reward_scale": 0.0},
+                                 {"algorithm": "td3", "critic_loss": "smooth_l1"}])
+def test_critic_loss_and_reward_scale_are_validated(bad):
+    with pytest.raises(ValueError, match="agent.critic_loss|agent.reward_scale"):
+        AgentConfig(**bad).validate()
 
 
 def grad_norms(params) -> float:

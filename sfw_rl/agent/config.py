@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 ALGORITHMS = ("sac", "td3", "ppo")
+CRITIC_LOSSES = ("l2", "smooth_l1")
 
 
 @dataclass
@@ -56,6 +57,11 @@ class AgentConfig:
     # the critics' large gradients scale the actor's down
     actor_max_grad_norm: float = 10.0
     critic_max_grad_norm: float = 10.0
+    # sac: the critic's regression loss against the TD target, as TorchRL's SACLoss(loss_function=...):
+    # "l2" (squared error, the paper's) or "smooth_l1" (Huber with beta 1: a -400 collision target pulls the
+    # critic with a bounded gradient instead of one 400x the typical step's)
+    critic_loss: str = "l2"
+    reward_scale: float = 1.0  # sac: rewards are multiplied by this in the TD target only (not in the logs)
     n_steps: int = 1  # sac, td3: n-step returns (TorchRL MultiStep on the collected batches); 1 = one-step TD
     compile: bool = False  # sac: torch.compile the update's loss (forward + backward): ~3x updates/s, ~20 s once
     cudagraphs: bool = False  # sac on CUDA: also capture the compiled step in a CUDA graph ("reduce-overhead")
@@ -77,6 +83,13 @@ class AgentConfig:
             raise ValueError(f"agent.hidden: expected a non-empty list of layer widths > 0, got {list(self.hidden)}")
         if self.actor_max_grad_norm < 0 or self.critic_max_grad_norm < 0:
             raise ValueError("agent.actor_max_grad_norm / agent.critic_max_grad_norm: must be >= 0 (0 = off)")
+        if self.critic_loss not in CRITIC_LOSSES:
+            raise ValueError(f"agent.critic_loss: expected one of {CRITIC_LOSSES}, got {self.critic_loss!r}")
+        if self.reward_scale <= 0:
+            raise ValueError(f"agent.reward_scale: must be > 0, got {self.reward_scale}")
+        if self.algorithm != "sac" and (self.critic_loss != "l2" or self.reward_scale != 1.0):
+            raise ValueError(f"agent.critic_loss / agent.reward_scale: only the sac update uses them, not "
+                             f"{self.algorithm}")
         if self.n_steps < 1:
             raise ValueError(f"agent.n_steps: must be >= 1, got {self.n_steps}")
         if self.compile and self.algorithm != "sac":

@@ -104,6 +104,8 @@ class SAC(nn.Module):
     ``a' ~ pi(s')``; ``loss_qvalue = sum_i mean((Q_i(s, a) - y)^2)``; ``loss_actor = mean(alpha log pi(a~|s)
     - min_i Q_i(s, a~))`` through detached critic weights; ``loss_alpha = -mean(log_alpha (log pi + H))``
     with target entropy ``H = -action_dim``. ``discount`` is gamma per row (gamma**n for n-step rows).
+    ``agent.critic_loss: smooth_l1`` swaps the squared error for Huber with beta 1 (TorchRL's
+    ``loss_function="smooth_l1"``); ``agent.reward_scale`` multiplies ``r`` in the target.
     """
 
     def __init__(self, actor: ProbabilisticActor, obs_size: int, n_act: int, cfg: AgentConfig):
@@ -125,6 +127,8 @@ class SAC(nn.Module):
         self.register_buffer("log_act_scale", torch.log((high - low) / 2).sum())
         self.register_buffer("target_entropy", torch.tensor(-float(n_act)))
         self.net = actor_net(actor)
+        self.huber = cfg.critic_loss == "smooth_l1"
+        self.reward_scale = float(cfg.reward_scale)
 
     def sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Reparameterised action and its log-probability (TanhNormal scored at the pre-tanh value)."""
@@ -145,9 +149,12 @@ class SAC(nn.Module):
         with torch.no_grad():
             next_action, next_logp = self.sample(next_obs)
             next_q = self.critic_target(next_obs, next_action).min(0)[0] - alpha * next_logp
-            target = reward + discount * (~terminated).to(reward.dtype) * next_q
+            target = self.reward_scale * reward + discount * (~terminated).to(reward.dtype) * next_q
         q = self.critic(obs, action)
-        loss_qvalue = (q - target).pow(2).mean(-1).sum(0)
+        if self.huber:
+            loss_qvalue = nn.functional.smooth_l1_loss(q, target.expand_as(q), reduction="none").mean(-1).sum(0)
+        else:
+            loss_qvalue = (q - target).pow(2).mean(-1).sum(0)
         new_action, logp = self.sample(obs)
         frozen = [p.detach() for wb in zip(self.critic.weights, self.critic.biases, strict=True) for p in wb]
         q_new = self.critic(obs, new_action, frozen).min(0)[0]
