@@ -4,8 +4,8 @@ from sfw_rl.bench import bench_checkpoint, bench_sac
 
 
 def test_bench_sac_rows():
-    rows = bench_sac(batch_sizes=(8,), min_time=0.06, impls=("sacloss", "eager"))
-    assert [(r["impl"], r["batch"]) for r in rows] == [("sacloss", 8), ("eager", 8)]
+    rows = bench_sac(batch_sizes=(8,), min_time=0.06, impls=("sacloss", "eager", "bfloat16"))
+    assert [(r["impl"], r["batch"]) for r in rows] == [("sacloss", 8), ("eager", 8), ("bfloat16", 8)]
     assert all(r["updates_per_s"] > 0 and r["updates_per_cpu_s"] > 0 for r in rows)
 
 

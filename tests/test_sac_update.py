@@ -141,10 +141,42 @@ def test_huber_bounds_the_critic_gradient_of_a_spike_and_reward_scale_scales_the
         torch.testing.assert_close(x, y)
 
 
-@pytest.mark.parametrize("bad", [{"critic_loss": "l1"}, {"reward_scale": 0.0},
+def test_bfloat16_matmuls_match_float32_losses_and_gradients():
+    """agent.matmul_dtype=bfloat16: same losses and gradients as float32 to bfloat16's ~3 digits, master
+    weights and outputs in float32, and one Learner step moves the same parameters the same way."""
+    cfg32, cfg16 = AgentConfig(hidden=[64, 64]), AgentConfig(hidden=[64, 64], matmul_dtype="bfloat16")
+    s32, s16 = make_sac(cfg32), make_sac(cfg16)
+    b = batch(64)
+    keys = ("observation", "action", "reward", "next_observation", "terminated", "discount")
+    torch.manual_seed(0)
+    out32 = s32.losses(*(b[k] for k in keys))
+    torch.manual_seed(0)
+    out16 = s16.losses(*(b[k] for k in keys))
+    for x, y in zip(out16, out32, strict=True):
+        assert x.dtype == torch.float32
+        torch.testing.assert_close(x, y, rtol=2e-2, atol=2e-2)
+    params32 = [s32.critic.weights[0], s32.net[0][0].weight]
+    params16 = [s16.critic.weights[0], s16.net[0][0].weight]
+    g32 = torch.autograd.grad(out32[1] + out32[0], params32)
+    g16 = torch.autograd.grad(out16[1] + out16[0], params16)
+    for x, y in zip(g16, g32, strict=True):
+        assert x.dtype == torch.float32
+        cos = torch.nn.functional.cosine_similarity(x.flatten(), y.flatten(), dim=0)
+        assert cos > 0.99, cos
+    assert all(p.dtype == torch.float32 for p in s16.parameters())
+    l32, l16 = Learner(make_sac(cfg32), cfg32), Learner(make_sac(cfg16), cfg16)
+    torch.manual_seed(1)
+    l32.step(b)
+    torch.manual_seed(1)
+    l16.step(b)
+    for x, y in zip(l16.sac.parameters(), l32.sac.parameters(), strict=True):
+        torch.testing.assert_close(x, y, rtol=1e-2, atol=2e-3)
+
+
+@pytest.mark.parametrize("bad", [{"critic_loss": "l1"}, {"reward_scale": 0.0}, {"matmul_dtype": "float16"},
                                  {"algorithm": "td3", "critic_loss": "smooth_l1"}])
 def test_critic_loss_and_reward_scale_are_validated(bad):
-    with pytest.raises(ValueError, match="agent.critic_loss|agent.reward_scale"):
+    with pytest.raises(ValueError, match="agent.critic_loss|agent.reward_scale|agent.matmul_dtype"):
         AgentConfig(**bad).validate()
 
 

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 ALGORITHMS = ("sac", "td3", "ppo")
 CRITIC_LOSSES = ("l2", "smooth_l1")
+MATMUL_DTYPES = ("float32", "bfloat16")
 
 
 @dataclass
@@ -61,6 +62,9 @@ class AgentConfig:
     # "l2" (squared error, the paper's) or "smooth_l1" (Huber with beta 1: a -400 collision target pulls the
     # critic with a bounded gradient instead of one 400x the typical step's)
     critic_loss: str = "l2"
+    # sac: dtype of the hidden layers' matmuls in the update (float32 master weights either way):
+    # "bfloat16" is ~1.5x the updates/s at batch 256 on a CPU with AMX (README "Benchmarks")
+    matmul_dtype: str = "float32"
     reward_scale: float = 1.0  # sac: rewards are multiplied by this in the TD target only (not in the logs)
     n_steps: int = 1  # sac, td3: n-step returns (TorchRL MultiStep on the collected batches); 1 = one-step TD
     compile: bool = False  # sac: torch.compile the update's loss (forward + backward): ~3x updates/s, ~20 s once
@@ -85,11 +89,14 @@ class AgentConfig:
             raise ValueError("agent.actor_max_grad_norm / agent.critic_max_grad_norm: must be >= 0 (0 = off)")
         if self.critic_loss not in CRITIC_LOSSES:
             raise ValueError(f"agent.critic_loss: expected one of {CRITIC_LOSSES}, got {self.critic_loss!r}")
+        if self.matmul_dtype not in MATMUL_DTYPES:
+            raise ValueError(f"agent.matmul_dtype: expected one of {MATMUL_DTYPES}, got {self.matmul_dtype!r}")
         if self.reward_scale <= 0:
             raise ValueError(f"agent.reward_scale: must be > 0, got {self.reward_scale}")
-        if self.algorithm != "sac" and (self.critic_loss != "l2" or self.reward_scale != 1.0):
-            raise ValueError(f"agent.critic_loss / agent.reward_scale: only the sac update uses them, not "
-                             f"{self.algorithm}")
+        if self.algorithm != "sac" and (self.critic_loss != "l2" or self.reward_scale != 1.0
+                                        or self.matmul_dtype != "float32"):
+            raise ValueError("agent.critic_loss / agent.reward_scale / agent.matmul_dtype: only the sac update "
+                             f"uses them, not {self.algorithm}")
         if self.n_steps < 1:
             raise ValueError(f"agent.n_steps: must be >= 1, got {self.n_steps}")
         if self.compile and self.algorithm != "sac":

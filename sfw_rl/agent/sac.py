@@ -81,19 +81,38 @@ class EnsembleCritic(nn.Module):
             self.weights.append(nn.Parameter(torch.empty(n, fan_in, fan_out).uniform_(-bound, bound)))
             self.biases.append(nn.Parameter(torch.empty(n, 1, fan_out).uniform_(-bound, bound)))
 
+    def params(self, dtype: torch.dtype = torch.float32) -> list[torch.Tensor]:
+        """[w0, b0, w1, b1, ...]; with a lower ``dtype`` the hidden layers are cast to it (once per
+        update, differentiably) and the output layer stays in the weights' float32."""
+        params = [p for wb in zip(self.weights, self.biases, strict=True) for p in wb]
+        if dtype == params[0].dtype:
+            return params
+        return [p.to(dtype) for p in params[:-2]] + params[-2:]
+
     def forward(self, obs: torch.Tensor, action: torch.Tensor, params: list[torch.Tensor] | None = None
                 ) -> torch.Tensor:
-        """Q values [n, B] of ``B`` (observation, action) pairs; ``params`` = [w0, b0, w1, b1, ...]
-        replaces the module's own (the detached critic of the actor loss)."""
+        """Q values [n, B] of ``B`` (observation, action) pairs; ``params`` (see :meth:`params`) replaces
+        the module's own (the detached critic of the actor loss, the bfloat16 hidden layers)."""
         if params is None:
-            params = [p for wb in zip(self.weights, self.biases, strict=True) for p in wb]
-        h = torch.cat([obs, action], -1)
+            params = self.params()
+        h = torch.cat([obs, action], -1).to(params[0].dtype)
         h = h.expand(params[0].shape[0], *h.shape)  # every member sees the same batch: [n, B, in]
         for i in range(0, len(params), 2):
+            if i + 2 == len(params):
+                h = h.to(params[i].dtype)  # the Q value itself in float32
             h = torch.baddbmm(params[i + 1], h, params[i])
             if i + 2 < len(params):
                 h = h.relu_()  # in place: baddbmm's backward does not need its output (~10% of the update)
         return h.squeeze(-1)
+
+
+def mlp_forward(layers: list[nn.Linear], obs: torch.Tensor, dtype: torch.dtype) -> torch.Tensor:
+    """A ReLU MLP's forward with the hidden layers' matmuls in ``dtype`` (weights cast differentiably,
+    float32 kept as the master copy) and the output layer in float32."""
+    h = obs.to(dtype)
+    for lin in layers[:-1]:
+        h = nn.functional.linear(h, lin.weight.to(dtype), lin.bias.to(dtype)).relu_()
+    return nn.functional.linear(h.to(layers[-1].weight.dtype), layers[-1].weight, layers[-1].bias)
 
 
 class SAC(nn.Module):
@@ -106,6 +125,9 @@ class SAC(nn.Module):
     with target entropy ``H = -action_dim``. ``discount`` is gamma per row (gamma**n for n-step rows).
     ``agent.critic_loss: smooth_l1`` swaps the squared error for Huber with beta 1 (TorchRL's
     ``loss_function="smooth_l1"``); ``agent.reward_scale`` multiplies ``r`` in the target.
+    ``agent.matmul_dtype: bfloat16`` runs the hidden layers' matmuls of every network in the update in
+    bfloat16 (AMX / tensor cores; float32 master weights, inputs and Q / actor outputs): the update's
+    matmuls are most of its time at batch 256 (README "Benchmarks").
     """
 
     def __init__(self, actor: ProbabilisticActor, obs_size: int, n_act: int, cfg: AgentConfig):
@@ -128,11 +150,19 @@ class SAC(nn.Module):
         self.register_buffer("target_entropy", torch.tensor(-float(n_act)))
         self.net = actor_net(actor)
         self.huber = cfg.critic_loss == "smooth_l1"
+        self.dtype = getattr(torch, cfg.matmul_dtype)
+        self.actor_layers = [m for m in self.net[0] if isinstance(m, nn.Linear)]
         self.reward_scale = float(cfg.reward_scale)
+
+    def actor_params(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The actor's (loc, scale) as the update computes them (``agent.matmul_dtype``)."""
+        if self.dtype == torch.float32:
+            return self.net(obs)
+        return self.net[1](mlp_forward(self.actor_layers, obs, self.dtype))
 
     def sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Reparameterised action and its log-probability (TanhNormal scored at the pre-tanh value)."""
-        loc, scale = self.net(obs)
+        loc, scale = self.actor_params(obs)
         z = loc + scale * torch.randn_like(loc)
         t = torch.tanh(z)
         eps = torch.finfo(t.dtype).resolution
@@ -146,17 +176,19 @@ class SAC(nn.Module):
     def losses(self, obs, action, reward, next_obs, terminated, discount) -> tuple[torch.Tensor, ...]:
         """(loss_actor, loss_qvalue, loss_alpha, alpha, entropy); reward, terminated, discount: [B]."""
         alpha = self.log_alpha.detach().exp()
+        critic = self.critic.params(self.dtype)  # cast once, used by both critic passes
         with torch.no_grad():
             next_action, next_logp = self.sample(next_obs)
-            next_q = self.critic_target(next_obs, next_action).min(0)[0] - alpha * next_logp
+            next_q = (self.critic_target(next_obs, next_action, self.critic_target.params(self.dtype)).min(0)[0]
+                      - alpha * next_logp)
             target = self.reward_scale * reward + discount * (~terminated).to(reward.dtype) * next_q
-        q = self.critic(obs, action)
+        q = self.critic(obs, action, critic)
         if self.huber:
             loss_qvalue = nn.functional.smooth_l1_loss(q, target.expand_as(q), reduction="none").mean(-1).sum(0)
         else:
             loss_qvalue = (q - target).pow(2).mean(-1).sum(0)
         new_action, logp = self.sample(obs)
-        frozen = [p.detach() for wb in zip(self.critic.weights, self.critic.biases, strict=True) for p in wb]
+        frozen = [p.detach() for p in critic]
         q_new = self.critic(obs, new_action, frozen).min(0)[0]
         loss_actor = (alpha * logp - q_new).mean()
         loss_alpha = -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()

@@ -10,10 +10,11 @@ from sfw_rl.bench.timing import device_sync
 
 
 def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
-              impls=("sacloss", "eager", "compile")) -> list[dict]:
+              impls=("sacloss", "eager", "compile", "bfloat16")) -> list[dict]:
     """SAC gradient updates/s (actor, twin critics, alpha, target update, sampling included) on a filled
     replay buffer: ``eager`` / ``compile`` = the training's update (``agent/sac.py``: tensor-only loss,
-    ensemble critic, per-network clipping; ``agent.compile``), ``sacloss`` = TorchRL's ``SACLoss`` over a
+    ensemble critic, per-network clipping; ``agent.compile``), ``bfloat16`` = eager with
+    ``agent.matmul_dtype=bfloat16`` (hidden-layer matmuls in bfloat16), ``sacloss`` = TorchRL's ``SACLoss`` over a
     ``TensorDictReplayBuffer`` with one Adam and one clip over all parameters (the update before issue 16)."""
     import tempfile
     from pathlib import Path
@@ -39,7 +40,8 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
     with tempfile.TemporaryDirectory() as tmp:
         for impl in impls:
             for bs in batch_sizes:
-                cfg = AgentConfig(batch_size=bs, compile=impl == "compile")
+                cfg = AgentConfig(batch_size=bs, compile=impl == "compile",
+                                  matmul_dtype="bfloat16" if impl == "bfloat16" else "float32")
                 if impl == "sacloss":
                     actor = make_actor(59, spec, cfg).to(device)
                     qnet = MLP(in_features=64, out_features=1, num_cells=list(cfg.hidden), activation_class=nn.ReLU)
