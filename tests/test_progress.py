@@ -19,6 +19,17 @@ def test_a_redirected_evaluation_prints_plain_lines_with_counts_and_eta(capsys):
     assert lines[-1].startswith("paper_train: 4 episodes: 4/4 episodes") and lines[-1].endswith("ETA 0 s")
 
 
+def test_before_any_episode_ends_the_eta_is_bounded_by_the_steps(capsys):
+    bar = EpisodeProgress("office: 8 episodes", 8, every_s=0.0, steps=100)
+    bar.update(0)  # no step count yet: unknown, not nan
+    bar.update(0, 25)  # a quarter of the longest episode's steps: at most 3x the elapsed time left
+    bar.update(8, 40)
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines[0].endswith("ETA ?")
+    assert "0/8 episodes" in lines[1] and "ETA <= " in lines[1] and lines[1].endswith("(step 25/100)")
+    assert lines[2].endswith("ETA 0 s")
+
+
 def test_no_label_is_silent(capsys):
     bar = EpisodeProgress(None, 3, every_s=0.0)
     bar.update(3)

@@ -61,10 +61,16 @@ class EpisodeBatch:
 class EpisodeProgress:
     """Finished episodes of an evaluation on stderr: a tqdm bar on a terminal; in a log file one plain line
     (done of total, elapsed, ETA) every ``every_s`` seconds and at the end, never bar redraws. ``label``
-    None: silent. ``bar``: force the bar (True) or the lines (False); None decides by the terminal."""
+    None: silent. ``bar``: force the bar (True) or the lines (False); None decides by the terminal.
 
-    def __init__(self, label: str | None, total: int, every_s: float = 30.0, bar: bool | None = None):
-        self.label, self.total, self.every_s = label, total, every_s
+    Every row of a batch runs at once, so episodes finish in a burst near the end and a rate of finished
+    episodes says nothing early on: with ``steps`` (the agent steps of the longest episode) the ETA is
+    the bound from the steps done so far (``ETA <= ...``; the batch stops sooner once every row is done)."""
+
+    def __init__(self, label: str | None, total: int, every_s: float = 30.0, bar: bool | None = None,
+                 steps: int | None = None):
+        self.label, self.total, self.every_s, self.steps = label, total, every_s, steps
+        self.step = 0
         self.done, self.start = 0, time.perf_counter()
         self.last = self.start
         tty = sys.stderr.isatty() if bar is None else bool(bar)
@@ -72,8 +78,11 @@ class EpisodeProgress:
             if label is not None and tty else None
         self.lines = label is not None and not tty
 
-    def update(self, n: int) -> None:
+    def update(self, n: int, step: int | None = None) -> None:
+        """``n`` more episodes finished; ``step``: agent steps done so far."""
         self.done += n
+        if step is not None:
+            self.step = step
         if self.bar is not None:
             self.bar.update(n)
         elif self.lines and time.perf_counter() - self.last >= self.every_s:
@@ -82,8 +91,15 @@ class EpisodeProgress:
     def _line(self) -> None:
         self.last = now = time.perf_counter()
         elapsed = now - self.start
-        eta = elapsed / self.done * (self.total - self.done) if self.done else float("nan")
-        print(f"{self.label}: {self.done}/{self.total} episodes, elapsed {elapsed:.0f} s, ETA {eta:.0f} s",
+        if self.done >= self.total:
+            eta = "0 s"
+        elif self.steps and self.step:
+            eta = f"<= {elapsed / self.step * (self.steps - self.step):.0f} s (step {self.step}/{self.steps})"
+        elif self.done:
+            eta = f"{elapsed / self.done * (self.total - self.done):.0f} s"
+        else:
+            eta = "?"
+        print(f"{self.label}: {self.done}/{self.total} episodes, elapsed {elapsed:.0f} s, ETA {eta}",
               file=sys.stderr, flush=True)
 
     def close(self) -> None:
@@ -136,8 +152,8 @@ def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_
     limit = max_agent_steps or int(time_limit.max().item() / env.parts.env.agent_period) + 2
     finished = torch.zeros(b, dtype=torch.bool, device=env.device)
     out = {k: torch.zeros(b, device=env.device) for k in ("success", "collision", "timeout", "return", "time")}
-    bar = EpisodeProgress(progress, b, bar=progress_bar)
-    for _ in range(limit):
+    bar = EpisodeProgress(progress, b, bar=progress_bar, steps=limit)
+    for k_step in range(limit):
         td.set("action", policy(td))
         td = env.step(td)
         nxt = td.get("next")
@@ -150,7 +166,7 @@ def run_episodes(env: SFWEnv, policy: WeightPolicy, scenario: torch.Tensor, max_
             out[k] = torch.where(newly, info.get(k).squeeze(-1), out[k])
         out["time"] = torch.where(newly, info.get("episode_time").squeeze(-1), out["time"])
         finished |= done
-        bar.update(int(newly.sum()))
+        bar.update(int(newly.sum()), k_step + 1)
         if bool(finished.all()):
             break
         td = step_mdp(td)
