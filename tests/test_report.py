@@ -112,6 +112,26 @@ def test_average_row_is_the_mean_of_episode_cells_with_an_interval(report):
     assert summary["methods"] == ["sfw", "dwa"] and summary["episodes"] == ["crossing", "passing"]
 
 
+def test_one_run_per_episode_resamples_the_episodes(tmp_path):
+    """With runs=1 there is nothing to resample within an episode (the stratified interval would be
+    [x, x]): the average row's interval resamples the episodes, and the table says which it did."""
+    first = [i for i, r in enumerate(RUNS) if i % 3 == 0]  # run 0 of every (episode, method)
+    full = _results()[0]
+    one = SimpleNamespace(world="w", names=[full.names[i] for i in first], methods=[full.methods[i] for i in first],
+                          runs=[0] * len(first), metrics={k: v[first] for k, v in full.metrics.items()},
+                          batch=SimpleNamespace(success=full.batch.success[first],
+                                                collision=full.batch.collision[first],
+                                                timeout=full.batch.timeout[first]))
+    cfg = SimpleNamespace(suite_name="hand", runs=1, n_boot=400, seed=0, plots=False, plot_episodes=None)
+    write_report(cfg, [one], tmp_path, elapsed=1.0)
+    table = {(r["episode"], r["method"]): r for r in csv.DictReader(open(tmp_path / "table.csv"))}
+    # sfw's run 0: crossing PL 8, passing PL 5 -> the interval spans the two episodes' values
+    sfw = table[("average", "sfw")]
+    assert float(sfw["PL [m]"]) == pytest.approx(6.5)
+    assert float(sfw["PL [m] ci_low"]) == pytest.approx(5.0) and float(sfw["PL [m] ci_high"]) == pytest.approx(8.0)
+    assert "episodes resampled" in (tmp_path / "table.md").read_text()
+
+
 def test_markdown_and_runs_csv(report):
     out, _, _ = report
     md = (out / "table.md").read_text()

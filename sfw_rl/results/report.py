@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import torch
 
 from sfw_rl.results.metrics import PROXEMICS_BANDS, json_safe
-from sfw_rl.results.stats import seed_interval, stratified_bootstrap_ci
+from sfw_rl.results.stats import bootstrap_ci, seed_interval, stratified_bootstrap_ci
 
 if TYPE_CHECKING:
     from sfw_rl.evaluate import EvaluateConfig, WorldResult
@@ -97,6 +97,13 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
                 entry[title] = _cell(vals, succ, scale, so)
             table.append(entry)
     averages: list[dict] = []
+    # the average row's interval: runs resampled within each episode (the spread between runs of these
+    # episodes); with one run per episode that interval has zero width, so the episodes are resampled
+    one_run = all(sum(1 for r in rows if r["method"] == me and r["episode"] == ep) <= 1
+                  for me in methods for ep in episodes)
+    interval_note = ("Average rows: 95% bootstrap interval with the episodes resampled (one run each: the spread "
+                     "over scenarios)." if one_run else "Average rows: 95% bootstrap interval with the runs "
+                     "resampled within each episode (the spread between runs of these episodes).")
     for me in methods:
         sel = [r for r in rows if r["method"] == me]
         avg = {"episode": "average", "method": me, "runs": len(sel)}
@@ -110,7 +117,11 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
                 if so:
                     vals = vals[torch.tensor([r["success"] for r in ep_runs], dtype=torch.bool)]
                 groups.append(vals * scale)
-            mean, lo, hi = stratified_bootstrap_ci(groups, n_boot=cfg.n_boot, seed=cfg.seed)
+            if one_run:  # nothing to resample within an episode: resample the episodes instead
+                means = [float(g.mean()) for g in groups if g.numel()]
+                mean, lo, hi = bootstrap_ci(means, n_boot=cfg.n_boot, seed=cfg.seed)
+            else:
+                mean, lo, hi = stratified_bootstrap_ci(groups, n_boot=cfg.n_boot, seed=cfg.seed)
             avg[title] = mean
             avg[f"{title} CI"] = (lo, hi)
         averages.append(avg)
@@ -128,7 +139,7 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
                         *(a[f"{k} CI"][0] for k in titles), *(a[f"{k} CI"][1] for k in titles)])
     md = [f"# Evaluation: suite `{cfg.suite_name}`, methods {', '.join(methods)}, {cfg.runs} run(s) per episode",
           "", f"Time, path length, speed and SW_step are averaged over successful runs ('-': none). "
-          f"Wall time {elapsed:.1f} s.", *ORACLE_NOTE * ("oracle_static" in methods), "",
+          f"Wall time {elapsed:.1f} s. {interval_note}", *ORACLE_NOTE * ("oracle_static" in methods), "",
           "| Episode | Method | " + " | ".join(titles) + " |",
           "|---|---|" + "---|" * len(titles)]
     for t in table:
