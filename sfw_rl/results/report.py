@@ -99,8 +99,7 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
     averages: list[dict] = []
     # the average row's interval: runs resampled within each episode (the spread between runs of these
     # episodes); with one run per episode that interval has zero width, so the episodes are resampled
-    one_run = all(sum(1 for r in rows if r["method"] == me and r["episode"] == ep) <= 1
-                  for me in methods for ep in episodes)
+    one_run = cfg.runs == 1
     interval_note = ("Average rows: 95% bootstrap interval with the episodes resampled (one run each: the spread "
                      "over scenarios)." if one_run else "Average rows: 95% bootstrap interval with the runs "
                      "resampled within each episode (the spread between runs of these episodes).")
