@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from sfw_rl.planner import PlannerConfig, SFWPlanner
-from sfw_rl.sim.config import SimConfig
+from sfw_rl.sim.config import PeopleConfig, SimConfig
 from sfw_rl.sim.simulator import Simulator
 from sfw_rl.sim.world import parse_world
 from sfw_rl.testing.closed_loop import drive
@@ -41,10 +41,10 @@ def passage() -> dict:
                 "randomisation": {**JITTER, "speed_scale": [0.8, 1.2], "delay_jitter": 2.0}}}}
 
 
-def _drive(world: dict, name: str, runs: int = 10):
-    sim = Simulator(parse_world(world), SimConfig(), batch_size=runs, scenarios=[name])
+def _drive(world: dict, name: str, runs: int = 10, sim_cfg: SimConfig | None = None, **planner):
+    sim = Simulator(parse_world(world), sim_cfg or SimConfig(), batch_size=runs, scenarios=[name])
     sim.reset()
-    pl = SFWPlanner(PlannerConfig(laser_stride=5), sim.wt)
+    pl = SFWPlanner(PlannerConfig(laser_stride=5, **planner), sim.wt)
     return sim, drive(sim, pl, SFW.expand(runs, 5))
 
 
@@ -59,10 +59,24 @@ def test_group_standing_on_the_path_is_passed():
     assert (res.recoveries[ok] >= 1).all()  # it was the recovery that resolved it
 
 
-@pytest.mark.xfail(strict=True, reason="open: under the SFW weights a 0.8 m robot and a 0.7 m person cannot "
-                   "both pass in 1.8 m; docs/planner.md 'Head-on in a narrow passage' has the analysis")
+@pytest.mark.xfail(strict=True, reason="open with the defaults: the paper's recovery only waits, and the "
+                   "summed wall repulsion centres the person; docs/planner.md 'Head-on in a narrow passage'")
 @pytest.mark.integration
 def test_head_on_in_a_narrow_passage_resolves():
     sim, res = _drive(passage(), "headon")
     person_out = sim.state.ped_pos[:, 0, 0] < 4.0  # the person left the passage at its west end
     assert int((res.success & person_out).sum()) >= 9, res
+
+
+@pytest.mark.integration
+def test_head_on_in_a_narrow_passage_resolves_when_the_robot_gives_way():
+    """With ``planner.give_way`` the recovery pulls the robot over to the passage's right wall before it
+    waits, leaving 0.9 m beside it; people whose wall repulsion is the mean over wall points
+    (``sim.people.obstacle_mode: mean``, the planner's own convention) squeeze by, then the robot goes on.
+    Neither alone resolves it (defaults: the test above; give-way with summed walls: 2 of 10)."""
+    sim, res = _drive(passage(), "headon", sim_cfg=SimConfig(people=PeopleConfig(obstacle_mode="mean")),
+                      give_way=True)
+    person_out = sim.state.ped_pos[:, 0, 0] < 4.0
+    ok = res.success & person_out & ~res.collided_person & ~res.collided_wall
+    assert int(ok.sum()) >= 9, res
+    assert (res.recoveries[ok] >= 1).all() and (res.min_person_gap[ok] > 0.1).all()

@@ -74,3 +74,55 @@ def test_recoveries_in_trace_metrics_and_events():
     names = [name for _, name in episode_records(batch)[0].events]
     assert any(n.startswith("progress check failed: recovery 1") for n in names)
     assert any("global path re-planned" in n for n in names)
+
+
+def test_give_way_pulls_over_to_the_right_then_waits():
+    """give_way: the recovery first turns right by give_way_turn, drives until the scan shows
+    give_way_clearance to the right, turns back, and only then waits recovery_wait before the retry."""
+    cfg = PlannerConfig(give_way=True, progress_time=2.0, recovery_wait=1.0)
+    rec = Recovery(cfg, 2, "cpu")
+    pose = torch.zeros(2, 3)
+    rec.reset(torch.ones(2, dtype=torch.bool), pose[:, :2], torch.zeros(2))
+    beams = 360
+    angles = torch.arange(beams) * (2 * torch.pi / beams) - torch.pi
+    dt, log, retry_t = 0.1, [], [None, None]
+    for k in range(int(20 / dt)):
+        t = torch.full((2,), k * dt)
+        # a wall along y = -0.7 (0.3 m right of the robot's disc at y = 0): range along each beam to it
+        wall = -0.7 - pose[:, 1:2]
+        direction = torch.sin(pose[:, 2:3] + angles)
+        ranges = torch.where(direction < -1e-6, wall / direction, torch.full_like(direction, 3.0)).clamp(max=3.0)
+        ranges[1] = 3.0  # row 1: open space, nothing to stop its drive but give_way_distance
+        hold, ev = rec.update(pose[:, :2], t, torch.ones(2, dtype=torch.bool))
+        steer, cmd = rec.give_way(pose, ranges, t)
+        for i in range(2):
+            if int(ev[i]) == RETRY and retry_t[i] is None:
+                retry_t[i] = k * dt
+        assert bool(hold[steer].all())  # the manoeuvre replaces the held (zero) command only
+        cmd = torch.where(steer.unsqueeze(-1), cmd, torch.zeros_like(cmd))
+        log.append((k * dt, rec.phase.clone(), pose.clone()))
+        v, w = cmd[:, 0], cmd[:, 1]  # ideal unicycle, no acceleration limits
+        pose = torch.stack((pose[:, 0] + v * torch.cos(pose[:, 2]) * dt, pose[:, 1] + v * torch.sin(pose[:, 2]) * dt,
+                            pose[:, 2] + w * dt), -1)
+    phases = [int(p[0]) for _, p, _ in log]
+    assert phases[19] == 0 and phases[20] == 2  # the progress check fails at 2 s: the turn begins
+    assert {2, 3, 4} <= set(phases)
+    done_t = next(t for t, p, _ in log[21:] if int(p[0]) == 0)
+    end = log[int(done_t / dt)][2]
+    # row 0 stopped its drive with the wall give_way_clearance (+ one cycle's travel) from its disc
+    assert -0.7 + 0.4 + 0.1 - 0.02 <= float(end[0, 1]) <= -0.7 + 0.4 + 0.1 + 0.02
+    assert abs(float(end[0, 2])) <= 0.1  # heading restored
+    assert retry_t[0] is not None and abs(retry_t[0] - (done_t + 1.0)) <= 0.1 + 1e-6  # the wait follows it
+    # row 1 (nothing on its right) drove give_way_distance along the turned heading
+    far = next(p for t, ph, p in log[21:] if int(ph[1]) == 4)
+    assert 0.95 <= float(torch.linalg.vector_norm(far[1, :2])) <= 1.0 + 0.15 * dt + 1e-6
+
+
+def test_give_way_is_off_by_default_and_checked():
+    rec = Recovery(PlannerConfig(), 1, "cpu")
+    steer, cmd = rec.give_way(torch.zeros(1, 3), torch.full((1, 360), 3.0), torch.zeros(1))
+    assert not steer.any() and not cmd.any()
+    with pytest.raises(ValueError, match="planner.give_way_turn"):
+        PlannerConfig(give_way=True, give_way_turn=4.0).validate()
+    with pytest.raises(ValueError, match="planner.give_way_clearance"):
+        PlannerConfig(give_way_clearance=0.0).validate()

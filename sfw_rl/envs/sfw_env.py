@@ -173,6 +173,8 @@ class SFWEnv(EnvBase):
             hold, event = self.recovery_step(ranges)
             out = self._plan(perceive(sim, ranges, self.parts.planner), weights)
             cmd = torch.where(hold.unsqueeze(-1), torch.zeros_like(out.cmd), out.cmd)
+            steer, give_way = self.recovery.give_way(sim.state.pose, ranges, sim.state.t)
+            cmd = torch.where(steer.unsqueeze(-1), give_way.to(cmd.dtype), cmd)
             if self.trace_enabled:
                 self._record(cmd, out.costs, weights, step_work, ranges)
                 self.snapshots[-1]["recovery_event"] = event.clone()

@@ -88,6 +88,16 @@ class PlannerConfig:
     progress_time: float = 10.0  # ... within this long, else the controller fails
     recovery_wait: float = 5.0  # recovery: cancel (stop), wait, clear costmaps, retry
     max_recoveries: int = 6  # retries before navigation fails (the robot then stays stopped: a timeout)
+    # give way (not in the paper's stack; off by default): before its wait, a recovery pulls the robot over
+    # to its right (turn give_way_turn rad, drive at give_way_speed until the scan shows give_way_clearance
+    # m to its right or ahead, or give_way_distance m driven, turn back), so a person met head-on in a
+    # passage too narrow to pass a centred robot can squeeze by; docs/planner.md "Head-on in a narrow passage"
+    give_way: bool = False
+    give_way_turn: float = 0.7
+    give_way_turn_rate: float = 1.0  # rad/s while turning (below w_max: the base's deceleration overshoots less)
+    give_way_speed: float = 0.15
+    give_way_clearance: float = 0.1
+    give_way_distance: float = 1.0
 
     # SFM used for the social work and the prediction (the reference read these and never applied them)
     obstacle_mode: str = "mean"  # over laser points: sum | mean | nearest
@@ -141,7 +151,8 @@ def validate_planner_config(cfg) -> None:
     positive = ("rate_hz", "v_max", "w_max", "max_trans_acc", "max_rot_acc", "sim_time", "sim_granularity",
                 "wp_tolerance", "approach_distance", "robot_radius", "people_radius", "people_velocity",
                 "perception_range", "laser_range", "cost_scaling", "costmap_size", "costmap_resolution",
-                "obstacle_max_range", "progress_distance", "progress_time")
+                "obstacle_max_range", "progress_distance", "progress_time", "give_way_speed", "give_way_turn_rate",
+                "give_way_clearance", "give_way_distance")
     for name in positive:
         v = getattr(cfg, name)
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -153,6 +164,8 @@ def validate_planner_config(cfg) -> None:
         v = getattr(cfg, name)
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
             raise _fail(name, f"must be >= 0, got {v!r}")
+    if not (isinstance(cfg.give_way_turn, (int, float)) and 0 < cfg.give_way_turn < math.pi):
+        raise _fail("give_way_turn", f"must be in (0, pi) rad, got {cfg.give_way_turn!r}")
     if cfg.v_min > cfg.v_max:
         raise _fail("v_min", f"must be <= planner.v_max={cfg.v_max}, got {cfg.v_min}")
     if cfg.min_rot_vel > cfg.w_max:

@@ -8,6 +8,11 @@ when the robot has not moved ``progress_distance`` (0.5 m) within ``progress_tim
 for every row as tensors; the caller stops the rows it reports as holding, and re-plans the global path
 of the rows it reports as retrying (``Simulator.replan``).
 
+With ``give_way`` (off by default: the paper's tree only waits) a recovery first pulls the robot over to
+its right, :meth:`Recovery.give_way` steering it (turn, drive until the scan shows ``give_way_clearance``
+to the right or ahead, turn back), and only then starts the wait: a person met head-on in a passage too
+narrow to pass a centred robot can then squeeze by (docs/planner.md, "Head-on in a narrow passage").
+
 Our local costmap is rebuilt from every scan, so "clear the costmaps" has nothing to forget; what a
 retry changes is the global path, planned again with the obstacles the laser sees at that moment
 (docs/planner.md, "Progress checker and recovery", says why).
@@ -15,8 +20,12 @@ retry changes is the global path, planned again with the obstacles the laser see
 
 from __future__ import annotations
 
+import math
+
 import torch
 from torch import Tensor
+
+from sfw_rl.sim.lidar import beam_angles
 
 NONE, RECOVERY, RETRY, FAILED = 0, 1, 2, 3  # event codes of :meth:`Recovery.update`
 EVENT_NAMES = {RECOVERY: "recovery", RETRY: "retry", FAILED: "navigation failed"}
@@ -37,6 +46,19 @@ class Recovery:
         self.until = torch.full((batch,), -1.0, **f)  # waiting until this time (< 0: not waiting)
         self.count = torch.zeros(batch, dtype=torch.long, **f)  # recoveries so far
         self.failed = torch.zeros(batch, dtype=torch.bool, **f)  # navigation failed: stopped for good
+        # give way: manoeuvre phase (0 none, 1 begun, 2 turn right, 3 drive, 4 turn back), heading and place
+        # at its start
+        self.give_way_on = self.enabled and bool(getattr(cfg, "give_way", False))
+        if self.give_way_on:
+            self.turn = float(cfg.give_way_turn)
+            self.speed = float(cfg.give_way_speed)
+            self.clearance = float(cfg.give_way_clearance)
+            self.max_drive = float(cfg.give_way_distance)
+            self.turn_rate = float(cfg.give_way_turn_rate)
+            self.radius = float(cfg.robot_radius)
+        self.phase = torch.zeros(batch, dtype=torch.long, **f)
+        self.yaw0 = torch.zeros(batch, **f)
+        self.drive_from = torch.zeros(batch, 2, **f)
 
     def reset(self, mask: Tensor, xy: Tensor, t: Tensor) -> None:
         """Start over the rows of ``mask`` [B] (a new episode) at positions ``xy`` [B,2], times ``t`` [B]."""
@@ -46,6 +68,7 @@ class Recovery:
         self.until = torch.where(m, torch.full_like(self.until, -1.0), self.until)
         self.count = torch.where(m, torch.zeros_like(self.count), self.count)
         self.failed = self.failed & ~m
+        self.phase = torch.where(m, torch.zeros_like(self.phase), self.phase)
 
     @property
     def waiting(self) -> Tensor:
@@ -75,10 +98,56 @@ class Recovery:
         give_up = stuck & (self.count >= self.max)
         start = stuck & ~give_up
         self.count = self.count + start.long()
-        self.until = torch.where(start, t + self.wait, self.until)
+        if self.give_way_on:  # the wait starts when the give-way manoeuvre ends (give_way)
+            self.until = torch.where(start, torch.full_like(self.until, math.inf), self.until)
+            self.phase = torch.where(start, torch.ones_like(self.phase), self.phase)
+        else:
+            self.until = torch.where(start, t + self.wait, self.until)
         self.failed = self.failed | give_up
         event = torch.where(start, torch.full_like(event, RECOVERY), event)
         event = torch.where(done_waiting, torch.full_like(event, RETRY), event)
         event = torch.where(give_up, torch.full_like(event, FAILED), event)
         hold = active & (self.waiting | self.failed)
         return hold, event
+
+    def give_way(self, pose: Tensor, ranges: Tensor, t: Tensor) -> tuple[Tensor, Tensor]:
+        """The give-way manoeuvre of the rows in one (call after :meth:`update`, every planner cycle):
+        ``steer`` [B] bool and ``cmd`` [B,2] (v, w) that replaces the held zero command of those rows.
+
+        Turn right by ``give_way_turn`` (relative to the heading when the recovery began), drive straight
+        until the scan shows ``give_way_clearance`` between the robot's disc and anything to its right
+        (beams -150 .. -10 deg) or ahead (+-30 deg), or ``give_way_distance`` driven, then turn back to that
+        heading; the recovery's wait starts there. Turning in place is safe for a disc robot; the drive
+        stops on the scan before it can touch what the scan sees."""
+        steer = torch.zeros_like(self.failed)
+        cmd = torch.zeros(self.failed.shape[0], 2, device=self.anchor.device)
+        if not self.give_way_on or not bool((self.phase > 0).any()):
+            return steer, cmd
+        pose = pose.to(self.anchor.dtype)
+        t = t.to(self.anchor_t.dtype)
+        angles = beam_angles(ranges.shape[-1], ranges.device, ranges.dtype)
+        right = (angles > math.radians(-150)) & (angles < math.radians(-10))
+        ahead = angles.abs() < math.radians(30)
+        gap = lambda sector: ranges.masked_fill(~sector, math.inf).amin(-1).to(pose.dtype) - self.radius  # noqa: E731
+        yaw = pose[:, 2]
+        wrap = lambda a: torch.atan2(torch.sin(a), torch.cos(a))  # noqa: E731
+        begun = self.phase == 1
+        self.yaw0 = torch.where(begun, yaw, self.yaw0)
+        turning, driving, back = begun | (self.phase == 2), self.phase == 3, self.phase == 4
+        turned = turning & (wrap(yaw - (self.yaw0 - self.turn)) <= 0)
+        self.drive_from = torch.where(turned.unsqueeze(-1), pose[:, :2], self.drive_from)
+        driven = torch.linalg.vector_norm(pose[:, :2] - self.drive_from, dim=-1)
+        close = (gap(right) <= self.clearance) | (gap(ahead) <= self.clearance)
+        arrived = driving & (close | (driven >= self.max_drive))
+        straight = back & (wrap(yaw - self.yaw0) >= -0.05)
+        phase = torch.where(begun, torch.full_like(self.phase, 2), self.phase)
+        phase = torch.where(turned, torch.full_like(phase, 3), phase)
+        phase = torch.where(arrived, torch.full_like(phase, 4), phase)
+        phase = torch.where(straight, torch.zeros_like(phase), phase)
+        self.until = torch.where(straight, t + self.wait, self.until)
+        self.phase = phase
+        steer = phase > 0
+        v = torch.where(phase == 3, torch.full_like(yaw, self.speed), torch.zeros_like(yaw))
+        w = torch.where(phase == 2, torch.full_like(yaw, -self.turn_rate),
+                        torch.where(phase == 4, torch.full_like(yaw, self.turn_rate), torch.zeros_like(yaw)))
+        return steer, torch.stack((v, w), -1)
