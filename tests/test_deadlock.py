@@ -71,9 +71,10 @@ def test_head_on_in_a_narrow_passage_resolves():
 @pytest.mark.integration
 def test_head_on_in_a_narrow_passage_resolves_when_the_robot_gives_way():
     """With ``planner.give_way`` the recovery pulls the robot over to the passage's right wall before it
-    waits, leaving 0.9 m beside it; people whose wall repulsion is the mean over wall points
-    (``sim.people.obstacle_mode: mean``, the planner's own convention) squeeze by, then the robot goes on.
-    Neither alone resolves it (defaults: the test above; give-way with summed walls: 2 of 10)."""
+    waits, leaving 0.9 m beside it; people whose wall repulsion is the mean over the world's wall segments
+    (``sim.people.obstacle_mode: mean``, the planner's own convention: a tenth of the summed force in this
+    world) squeeze by, then the robot goes on. Neither alone resolves it (defaults: the test above;
+    give-way with summed walls: 2 of 10, docs/planner.md)."""
     sim, res = _drive(passage(), "headon", sim_cfg=SimConfig(people=PeopleConfig(obstacle_mode="mean")),
                       give_way=True)
     person_out = sim.state.ped_pos[:, 0, 0] < 4.0

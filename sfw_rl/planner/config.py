@@ -90,7 +90,7 @@ class PlannerConfig:
     max_recoveries: int = 6  # retries before navigation fails (the robot then stays stopped: a timeout)
     # give way (not in the paper's stack; off by default): before its wait, a recovery pulls the robot over
     # to its right (turn give_way_turn rad, drive at give_way_speed until the scan shows give_way_clearance
-    # m to its right or ahead, or give_way_distance m driven, turn back), so a person met head-on in a
+    # m to its right or anywhere ahead, or give_way_distance m driven, turn back), so a person met head-on in a
     # passage too narrow to pass a centred robot can squeeze by; docs/planner.md "Head-on in a narrow passage"
     give_way: bool = False
     give_way_turn: float = 0.7

@@ -115,8 +115,8 @@ class Recovery:
         ``steer`` [B] bool and ``cmd`` [B,2] (v, w) that replaces the held zero command of those rows.
 
         Turn right by ``give_way_turn`` (relative to the heading when the recovery began), drive straight
-        until the scan shows ``give_way_clearance`` between the robot's disc and anything to its right
-        (beams -150 .. -10 deg) or ahead (+-30 deg), or ``give_way_distance`` driven, then turn back to that
+        until the scan shows ``give_way_clearance`` between the robot's disc and anything to its right or
+        ahead (beams -150 .. +90 deg), or ``give_way_distance`` driven, then turn back to that
         heading; the recovery's wait starts there. Turning in place is safe for a disc robot; the drive
         stops on the scan before it can touch what the scan sees."""
         steer = torch.zeros_like(self.failed)
@@ -126,9 +126,8 @@ class Recovery:
         pose = pose.to(self.anchor.dtype)
         t = t.to(self.anchor_t.dtype)
         angles = beam_angles(ranges.shape[-1], ranges.device, ranges.dtype)
-        right = (angles > math.radians(-150)) & (angles < math.radians(-10))
-        ahead = angles.abs() < math.radians(30)
-        gap = lambda sector: ranges.masked_fill(~sector, math.inf).amin(-1).to(pose.dtype) - self.radius  # noqa: E731
+        swept = (angles > math.radians(-150)) & (angles < math.radians(90))  # its right side and all ahead
+        gap = ranges.masked_fill(~swept, math.inf).amin(-1).to(pose.dtype) - self.radius
         yaw = pose[:, 2]
         wrap = lambda a: torch.atan2(torch.sin(a), torch.cos(a))  # noqa: E731
         begun = self.phase == 1
@@ -137,7 +136,7 @@ class Recovery:
         turned = turning & (wrap(yaw - (self.yaw0 - self.turn)) <= 0)
         self.drive_from = torch.where(turned.unsqueeze(-1), pose[:, :2], self.drive_from)
         driven = torch.linalg.vector_norm(pose[:, :2] - self.drive_from, dim=-1)
-        close = (gap(right) <= self.clearance) | (gap(ahead) <= self.clearance)
+        close = gap <= self.clearance
         arrived = driving & (close | (driven >= self.max_drive))
         straight = back & (wrap(yaw - self.yaw0) >= -0.05)
         phase = torch.where(begun, torch.full_like(self.phase, 2), self.phase)
