@@ -126,3 +126,23 @@ def test_give_way_is_off_by_default_and_checked():
         PlannerConfig(give_way=True, give_way_turn=4.0).validate()
     with pytest.raises(ValueError, match="planner.give_way_clearance"):
         PlannerConfig(give_way_clearance=0.0).validate()
+
+
+def test_a_give_way_that_cannot_move_ends_after_its_time_budget():
+    """A robot that never turns (held by something the state machine cannot see) leaves the manoeuvre after
+    2 turn / turn_rate + distance / speed + 2 s and then waits and retries as usual."""
+    cfg = PlannerConfig(give_way=True, progress_time=2.0, recovery_wait=1.0)
+    rec = Recovery(cfg, 1, "cpu")
+    pose = torch.zeros(1, 3)
+    rec.reset(torch.ones(1, dtype=torch.bool), pose[:, :2], torch.zeros(1))
+    budget = 2 * 0.7 / 1.0 + 1.0 / 0.15 + 2.0
+    events = []
+    for k in range(int(20 / 0.1)):
+        t = torch.full((1,), k * 0.1)
+        _, ev = rec.update(pose[:, :2], t, torch.ones(1, dtype=torch.bool))
+        steer, _ = rec.give_way(pose, torch.full((1, 360), 3.0), t)
+        if int(ev[0]) != NONE:
+            events.append((round(k * 0.1, 1), int(ev[0])))
+    assert events[0] == (2.0, RECOVERY)
+    retry = next(t for t, e in events if e == RETRY)
+    assert abs(retry - (2.0 + budget + 1.0)) <= 0.1 + 1e-6

@@ -59,6 +59,9 @@ class Recovery:
         self.phase = torch.zeros(batch, dtype=torch.long, **f)
         self.yaw0 = torch.zeros(batch, **f)
         self.drive_from = torch.zeros(batch, 2, **f)
+        self.began = torch.zeros(batch, **f)  # when the manoeuvre began (it is cut off after max_manoeuvre s)
+        if self.give_way_on:  # both turns and the drive at their rates, plus 2 s for the base's accelerations
+            self.max_manoeuvre = 2 * self.turn / self.turn_rate + self.max_drive / self.speed + 2.0
 
     def reset(self, mask: Tensor, xy: Tensor, t: Tensor) -> None:
         """Start over the rows of ``mask`` [B] (a new episode) at positions ``xy`` [B,2], times ``t`` [B]."""
@@ -118,7 +121,8 @@ class Recovery:
         until the scan shows ``give_way_clearance`` between the robot's disc and anything to its right or
         ahead (beams -150 .. +90 deg), or ``give_way_distance`` driven, then turn back to that
         heading; the recovery's wait starts there. Turning in place is safe for a disc robot; the drive
-        stops on the scan before it can touch what the scan sees."""
+        stops on the scan before it can touch what the scan sees. A manoeuvre still unfinished after both
+        turns and the drive at their rates plus 2 s ends there (the wait begins)."""
         steer = torch.zeros_like(self.failed)
         cmd = torch.zeros(self.failed.shape[0], 2, device=self.anchor.device)
         if not self.give_way_on or not bool((self.phase > 0).any()):
@@ -132,6 +136,7 @@ class Recovery:
         wrap = lambda a: torch.atan2(torch.sin(a), torch.cos(a))  # noqa: E731
         begun = self.phase == 1
         self.yaw0 = torch.where(begun, yaw, self.yaw0)
+        self.began = torch.where(begun, t, self.began)
         turning, driving, back = begun | (self.phase == 2), self.phase == 3, self.phase == 4
         turned = turning & (wrap(yaw - (self.yaw0 - self.turn)) <= 0)
         self.drive_from = torch.where(turned.unsqueeze(-1), pose[:, :2], self.drive_from)
@@ -139,6 +144,7 @@ class Recovery:
         close = gap <= self.clearance
         arrived = driving & (close | (driven >= self.max_drive))
         straight = back & (wrap(yaw - self.yaw0) >= -0.05)
+        straight = straight | ((self.phase > 0) & (t - self.began >= self.max_manoeuvre))  # never stuck in it
         phase = torch.where(begun, torch.full_like(self.phase, 2), self.phase)
         phase = torch.where(turned, torch.full_like(phase, 3), phase)
         phase = torch.where(arrived, torch.full_like(phase, 4), phase)
