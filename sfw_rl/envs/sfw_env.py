@@ -172,9 +172,7 @@ class SFWEnv(EnvBase):
             self.stalled = torch.where(still, self.stalled + plan_period, torch.zeros_like(self.stalled))
             hold, event = self.recovery_step(ranges)
             out = self._plan(perceive(sim, ranges, self.parts.planner), weights)
-            cmd = torch.where(hold.unsqueeze(-1), torch.zeros_like(out.cmd), out.cmd)
-            steer, give_way = self.recovery.give_way(sim.state.pose, ranges, sim.state.t)
-            cmd = torch.where(steer.unsqueeze(-1), give_way.to(cmd.dtype), cmd)
+            cmd = self.recovery.command(out.cmd, hold, sim.state.pose, ranges, sim.state.t)
             if self.trace_enabled:
                 self._record(cmd, out.costs, weights, step_work, ranges)
                 self.snapshots[-1]["recovery_event"] = event.clone()

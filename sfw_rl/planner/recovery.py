@@ -25,6 +25,7 @@ import math
 import torch
 from torch import Tensor
 
+from sfw_rl.sim.geometry import wrap_angle
 from sfw_rl.sim.lidar import beam_angles
 
 NONE, RECOVERY, RETRY, FAILED = 0, 1, 2, 3  # event codes of :meth:`Recovery.update`
@@ -113,6 +114,15 @@ class Recovery:
         hold = active & (self.waiting | self.failed)
         return hold, event
 
+    def command(self, cmd: Tensor, hold: Tensor, pose: Tensor, ranges: Tensor, t: Tensor) -> Tensor:
+        """The command [B,2] each row follows this cycle: the controller's ``cmd``, zero while :meth:`update`
+        holds the row, the give-way manoeuvre's while :meth:`give_way` steers it."""
+        cmd = torch.where(hold.unsqueeze(-1), torch.zeros_like(cmd), cmd)
+        if not self.give_way_on:
+            return cmd
+        steer, manoeuvre = self.give_way(pose, ranges, t)
+        return torch.where(steer.unsqueeze(-1), manoeuvre.to(cmd.device, cmd.dtype), cmd)
+
     def give_way(self, pose: Tensor, ranges: Tensor, t: Tensor) -> tuple[Tensor, Tensor]:
         """The give-way manoeuvre of the rows in one (call after :meth:`update`, every planner cycle):
         ``steer`` [B] bool and ``cmd`` [B,2] (v, w) that replaces the held zero command of those rows.
@@ -133,17 +143,16 @@ class Recovery:
         swept = (angles > math.radians(-150)) & (angles < math.radians(90))  # its right side and all ahead
         gap = ranges.masked_fill(~swept, math.inf).amin(-1).to(pose.dtype) - self.radius
         yaw = pose[:, 2]
-        wrap = lambda a: torch.atan2(torch.sin(a), torch.cos(a))  # noqa: E731
         begun = self.phase == 1
         self.yaw0 = torch.where(begun, yaw, self.yaw0)
         self.began = torch.where(begun, t, self.began)
         turning, driving, back = begun | (self.phase == 2), self.phase == 3, self.phase == 4
-        turned = turning & (wrap(yaw - (self.yaw0 - self.turn)) <= 0)
+        turned = turning & (wrap_angle(yaw - (self.yaw0 - self.turn)) <= 0)
         self.drive_from = torch.where(turned.unsqueeze(-1), pose[:, :2], self.drive_from)
         driven = torch.linalg.vector_norm(pose[:, :2] - self.drive_from, dim=-1)
         close = gap <= self.clearance
         arrived = driving & (close | (driven >= self.max_drive))
-        straight = back & (wrap(yaw - self.yaw0) >= -0.05)
+        straight = back & (wrap_angle(yaw - self.yaw0) >= -0.05)
         straight = straight | ((self.phase > 0) & (t - self.began >= self.max_manoeuvre))  # never stuck in it
         phase = torch.where(begun, torch.full_like(self.phase, 2), self.phase)
         phase = torch.where(turned, torch.full_like(phase, 3), phase)

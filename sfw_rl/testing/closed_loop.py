@@ -89,10 +89,7 @@ def drive(sim, planner: SFWPlanner, weights: Tensor | Callable[[object], Tensor]
         if w.ndim == 1:
             w = w.expand(b, -1)
         out = planner.plan(perceive(sim, ranges, cfg), w)
-        cmd = out.cmd.to(dev, torch.float32)
-        cmd = torch.where(hold.unsqueeze(-1), torch.zeros_like(cmd), cmd)
-        steer, give_way = recovery.give_way(st.pose, ranges, st.t)
-        cmd = torch.where(steer.unsqueeze(-1), give_way.to(cmd.dtype), cmd)
+        cmd = recovery.command(out.cmd.to(dev, torch.float32), hold, st.pose, ranges, st.t)
         for k in range(steps_per_plan):
             active = ~st.done & ~stopped
             if record:
