@@ -69,15 +69,18 @@ def test_head_on_in_a_narrow_passage_resolves():
 
 
 @pytest.mark.integration
-def test_head_on_in_a_narrow_passage_resolves_when_the_robot_gives_way():
+@pytest.mark.parametrize(("obstacle_mode", "min_gap"), [("nearest", 0.04), ("mean", 0.1)])
+def test_head_on_in_a_narrow_passage_resolves_when_the_robot_gives_way(obstacle_mode, min_gap):
     """With ``planner.give_way`` the recovery pulls the robot over to the passage's right wall before it
-    waits, leaving 0.9 m beside it; people whose wall repulsion is the mean over the world's wall segments
-    (``sim.people.obstacle_mode: mean``, the planner's own convention: a tenth of the summed force in this
-    world) squeeze by, then the robot goes on. Neither alone resolves it (defaults: the test above;
-    give-way with summed walls: 2 of 10, docs/planner.md)."""
-    sim, res = _drive(passage(), "headon", sim_cfg=SimConfig(people=PeopleConfig(obstacle_mode="mean")),
+    waits, leaving 0.9 m beside it, and the person squeezes by when their wall repulsion lets the robot's
+    push move them aside: ``nearest`` (each person feels only the closest obstacle, a wall or the robot:
+    HuNavSim's pedestrians; measured gaps 0.05-0.08 m, where the two are equally near) or ``mean`` (the
+    walls' force divided by the world's segment count, 10 here: gaps 0.20-0.21 m). Neither give-way nor
+    those people alone resolves it (the test above; give-way with summed walls: 2 of 10; ``nearest``
+    without give-way: 0 of 10; docs/planner.md)."""
+    sim, res = _drive(passage(), "headon", sim_cfg=SimConfig(people=PeopleConfig(obstacle_mode=obstacle_mode)),
                       give_way=True)
     person_out = sim.state.ped_pos[:, 0, 0] < 4.0
     ok = res.success & person_out & ~res.collided_person & ~res.collided_wall
     assert int(ok.sum()) >= 9, res
-    assert (res.recoveries[ok] >= 1).all() and (res.min_person_gap[ok] > 0.1).all()
+    assert (res.recoveries[ok] >= 1).all() and (res.min_person_gap[ok] > min_gap).all()

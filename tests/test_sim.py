@@ -1,11 +1,15 @@
 """Simulator behaviour: LiDAR geometry, batching, determinism, walls, collisions, paths, resets."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
 
+from sfw_rl.config import register
 from sfw_rl.sim import lidar
 from sfw_rl.sim.config import SimConfig
 from sfw_rl.sim.geometry import crosses_segments
@@ -244,6 +248,41 @@ def test_robot_as_obstacle_pushes_people_away():
     assert push.tolist() == pytest.approx([expected * 2.0 / centre, expected * 0.3 / centre], rel=1e-3)
 
 
+def _obstacle_push(obstacle_mode: str, robot_y: float) -> torch.Tensor:
+    """The robot's share of the force on a person standing 0.6 m from a room's south wall, the robot
+    straight north of them at ``robot_y``: force with ``robot_mode: obstacle`` minus force with the robot
+    ignored, under the people's ``obstacle_mode``."""
+    ped = {"start": [12.0, 0.6], "waypoints": [[2.0, 0.6]], "speed": 0.6}
+    w = parse_world(room_world(size=20.0, scenarios={"s": {"robot": {"start": [12.0, robot_y, 0.0],
+                                                                      "goal": [18, 10]}, "pedestrians": [ped]}}))
+    forces = {}
+    for m in ("obstacle", "ignore"):
+        cfg = SimConfig()
+        cfg.people.robot_mode, cfg.people.obstacle_mode = m, obstacle_mode
+        sim = Simulator(w, cfg, batch_size=1)
+        sim.reset()
+        st = sim.state
+        st.pose[:] = torch.tensor([12.0, robot_y, math.pi / 2])
+        st.ped_pos[0, 0] = torch.tensor([12.0, 0.6])
+        st.ped_vel[0, 0] = 0.0
+        forces[m] = sim.pedestrian_forces(st)[0, 0]
+    return forces["obstacle"] - forces["ignore"]
+
+
+def test_nearest_obstacle_rule_lets_people_feel_one_obstacle_wall_or_robot():
+    """``obstacle_mode: nearest``: each person feels only the closest obstacle, a wall or the robot's disc
+    (HuNavSim's one closest obstacle point per pedestrian); ``sum`` adds the robot's push to the walls'."""
+    wall = 10.0 * math.exp((0.35 - 0.6) / 0.2)  # the south wall at 0.6 m, pushing north
+    near_robot = 10.0 * math.exp((0.35 - (1.3 - 0.6 - 0.4)) / 0.2)  # the robot's disc 0.3 m north, pushing south
+    # robot disc 0.8 m away, the wall 0.6 m: the wall is the nearest obstacle and the robot adds nothing
+    assert _obstacle_push("nearest", 1.8).tolist() == pytest.approx([0.0, 0.0], abs=1e-5)
+    # robot disc 0.3 m away: the robot replaces the wall
+    assert _obstacle_push("nearest", 1.3).tolist() == pytest.approx([0.0, -near_robot - wall], rel=1e-4)
+    assert _obstacle_push("sum", 1.3).tolist() == pytest.approx([0.0, -near_robot], rel=1e-4)
+    far = 10.0 * math.exp((0.35 - 0.8) / 0.2)
+    assert _obstacle_push("sum", 1.8).tolist() == pytest.approx([0.0, -far], rel=1e-4)
+
+
 def test_robot_as_agent_keeps_an_approaching_person_farther_away():
     ped = {"start": [5.0, 5.0], "waypoints": [[1.0, 5.0]], "speed": 0.6, "cyclic": False}
     w = _ped_world(ped, robot_start=(3.0, 5.0, 0.0), goal=(9.0, 9.0))
@@ -266,3 +305,15 @@ def test_bad_sim_config_is_refused():
     cfg = SimConfig(dt=-0.1)
     with pytest.raises(ValueError, match=r"sim.dt: must be > 0"):
         Simulator(parse_world(room_world()), cfg)
+
+
+def test_sim_hunav_config_composes_to_the_default_with_nearest_obstacles():
+    """``sim=hunav`` holds only what differs from sim/default: the people's one-closest-obstacle rule."""
+    conf = Path(__file__).resolve().parents[1] / "conf"
+    register()
+    with initialize_config_dir(str(conf), version_base="1.3"):
+        default = OmegaConf.to_object(compose("train").sim)
+        hunav = OmegaConf.to_object(compose("train", overrides=["sim=hunav"]).sim)
+    assert hunav.people.obstacle_mode == "nearest" and default.people.obstacle_mode == "sum"
+    hunav.people.obstacle_mode = "sum"
+    assert hunav == default

@@ -30,7 +30,7 @@ class PeopleConfig:
     robot_evasion: float = 0.0  # obstacle mode: sideways part of the robot's repulsion, x its strength
     robot_clearance: float = 0.0  # obstacle mode: the gap people keep to the robot, added to their radius
     social_weight: float = 2.1  # A of the pedestrians' own SFM (HuNavSim uses 5.0)
-    obstacle_mode: str = "sum"  # sum | mean | nearest over wall points
+    obstacle_mode: str = "sum"  # sum | mean over wall points (+ the robot), or the nearest one of them
     goal_radius: float = 0.3  # a waypoint counts as reached within this distance
     max_people: int = 0  # pedestrian slots per row; 0 = the most any scenario of the world has
 

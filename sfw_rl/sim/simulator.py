@@ -256,9 +256,19 @@ class Simulator:
         if self.wt.circles.shape[0]:
             pts.append(nearest_on_circles(st.ped_pos, self.wt.circles))
         points = torch.cat(pts, dim=-2)  # [B,P,K,2]
-        force = force + obstacle_force(st.ped_pos, st.ped_radius, points, None, self.sfm)
+        walls = obstacle_force(st.ped_pos, st.ped_radius, points, None, self.sfm)
         if mode in ("obstacle", "both"):
-            force = force + self.robot_obstacle_force(st)
+            robot = self.robot_obstacle_force(st)
+            if self.sfm.obstacle_mode == "nearest":
+                # one closest obstacle for each person, a wall or the robot (HuNavSim hands lightsfm one
+                # closest obstacle point per pedestrian over every model of the world)
+                d_wall = torch.linalg.vector_norm(st.ped_pos.unsqueeze(-2) - points, dim=-1).amin(-1)
+                robot_reach = self.cfg.robot.radius + float(self.cfg.people.robot_clearance)
+                d_robot = torch.linalg.vector_norm(st.ped_pos - st.pose[:, None, :2], dim=-1) - robot_reach
+                walls = torch.where((d_robot < d_wall).unsqueeze(-1), robot, walls)
+            else:
+                walls = walls + robot
+        force = force + walls
         return torch.where(st.ped_mask.unsqueeze(-1), force, torch.zeros_like(force))
 
     def robot_obstacle_force(self, st: SimState) -> Tensor:
