@@ -59,7 +59,7 @@ def test_group_standing_on_the_path_is_passed():
     assert (res.recoveries[ok] >= 1).all()  # it was the recovery that resolved it
 
 
-@pytest.mark.xfail(strict=True, reason="open with the defaults: the paper's recovery only waits, and the "
+@pytest.mark.xfail(strict=True, reason="the paper's stack and the default people: its recovery only waits, and the "
                    "summed wall repulsion centres the person; docs/planner.md 'Head-on in a narrow passage'")
 @pytest.mark.integration
 def test_head_on_in_a_narrow_passage_resolves():
