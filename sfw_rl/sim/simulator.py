@@ -256,7 +256,7 @@ class Simulator:
         if self.wt.circles.shape[0]:
             pts.append(nearest_on_circles(st.ped_pos, self.wt.circles))
         points = torch.cat(pts, dim=-2)  # [B,P,K,2]
-        walls = obstacle_force(st.ped_pos, st.ped_radius, points, None, self.sfm)
+        obstacles = obstacle_force(st.ped_pos, st.ped_radius, points, None, self.sfm)
         if mode in ("obstacle", "both"):
             robot = self.robot_obstacle_force(st)
             if self.sfm.obstacle_mode == "nearest":
@@ -265,10 +265,10 @@ class Simulator:
                 d_wall = torch.linalg.vector_norm(st.ped_pos.unsqueeze(-2) - points, dim=-1).amin(-1)
                 robot_reach = self.cfg.robot.radius + float(self.cfg.people.robot_clearance)
                 d_robot = torch.linalg.vector_norm(st.ped_pos - st.pose[:, None, :2], dim=-1) - robot_reach
-                walls = torch.where((d_robot < d_wall).unsqueeze(-1), robot, walls)
+                obstacles = torch.where((d_robot < d_wall).unsqueeze(-1), robot, obstacles)
             else:
-                walls = walls + robot
-        force = force + walls
+                obstacles = obstacles + robot
+        force = force + obstacles
         return torch.where(st.ped_mask.unsqueeze(-1), force, torch.zeros_like(force))
 
     def robot_obstacle_force(self, st: SimState) -> Tensor:
