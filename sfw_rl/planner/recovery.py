@@ -49,7 +49,7 @@ class Recovery:
         self.failed = torch.zeros(batch, dtype=torch.bool, **f)  # navigation failed: stopped for good
         # give way: manoeuvre phase (0 none, 1 begun, 2 turn right, 3 drive, 4 turn back), heading and place
         # at its start
-        self.give_way_on = self.enabled and bool(getattr(cfg, "give_way", False))
+        self.give_way_on = self.enabled and bool(cfg.give_way)
         if self.give_way_on:
             self.turn = float(cfg.give_way_turn)
             self.speed = float(cfg.give_way_speed)
