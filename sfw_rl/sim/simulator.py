@@ -256,19 +256,18 @@ class Simulator:
         if self.wt.circles.shape[0]:
             pts.append(nearest_on_circles(st.ped_pos, self.wt.circles))
         points = torch.cat(pts, dim=-2)  # [B,P,K,2]
-        obstacles = obstacle_force(st.ped_pos, st.ped_radius, points, None, self.sfm)
-        if mode in ("obstacle", "both"):
-            robot = self.robot_obstacle_force(st)
-            if self.sfm.obstacle_mode == "nearest":
-                # one closest obstacle for each person, a wall or the robot (HuNavSim hands lightsfm one
-                # closest obstacle point per pedestrian over every model of the world)
-                d_wall = torch.linalg.vector_norm(st.ped_pos.unsqueeze(-2) - points, dim=-1).amin(-1)
-                robot_reach = self.cfg.robot.radius + float(self.cfg.people.robot_clearance)
-                d_robot = torch.linalg.vector_norm(st.ped_pos - st.pose[:, None, :2], dim=-1) - robot_reach
-                obstacles = torch.where((d_robot < d_wall).unsqueeze(-1), robot, obstacles)
-            else:
-                obstacles = obstacles + robot
-        force = force + obstacles
+        walls = obstacle_force(st.ped_pos, st.ped_radius, points, None, self.sfm)
+        if mode in ("obstacle", "both") and self.sfm.obstacle_mode == "nearest":
+            # one closest obstacle for each person, a wall or the robot (HuNavSim hands lightsfm one
+            # closest obstacle point per pedestrian over every model of the world)
+            d_wall = torch.linalg.vector_norm(st.ped_pos.unsqueeze(-2) - points, dim=-1).amin(-1)
+            robot_reach = self.cfg.robot.radius + float(self.cfg.people.robot_clearance)
+            d_robot = torch.linalg.vector_norm(st.ped_pos - st.pose[:, None, :2], dim=-1) - robot_reach
+            force = force + torch.where((d_robot < d_wall).unsqueeze(-1), self.robot_obstacle_force(st), walls)
+        else:  # sum / mean: the robot's push is added to the walls' (the same operations as before nearest)
+            force = force + walls
+            if mode in ("obstacle", "both"):
+                force = force + self.robot_obstacle_force(st)
         return torch.where(st.ped_mask.unsqueeze(-1), force, torch.zeros_like(force))
 
     def robot_obstacle_force(self, st: SimState) -> Tensor:
