@@ -1,12 +1,49 @@
 """The learner-side benchmarks run and report what the README tables quote (no timing is asserted)."""
 
+import pytest
+import torch
+from torch.utils.flop_counter import FlopCounterMode
+from torchrl.data import Bounded
+
+from sfw_rl.agent.config import AgentConfig
+from sfw_rl.agent.sac import SAC, Learner, make_actor
 from sfw_rl.bench import bench_checkpoint, bench_sac
+from sfw_rl.bench.sac import update_gemm_flops
 
 
 def test_bench_sac_rows():
     rows = bench_sac(batch_sizes=(8,), min_time=0.06, impls=("sacloss", "eager", "bfloat16"))
     assert [(r["impl"], r["batch"]) for r in rows] == [("sacloss", 8), ("eager", 8), ("bfloat16", 8)]
     assert all(r["updates_per_s"] > 0 and r["updates_per_cpu_s"] > 0 for r in rows)
+    # the roofline: default networks at batch 8 = 8 x 2,542,080 matmul flops; ceiling = rate / flops
+    assert all(r["gemm_gflop_per_update"] == pytest.approx(8 * 2_542_080 / 1e9) for r in rows)
+    fp32 = rows[1]["gemm_gflops"] * 1e9
+    for r in rows:
+        assert r["gemm_gflops"] > 0
+        assert r["of_ceiling"] == pytest.approx(r["updates_per_s"] / r["ceiling_updates_per_s"])
+        if r["impl"] != "bfloat16":
+            assert r["gemm_gflops"] * 1e9 == fp32
+            assert r["ceiling_updates_per_s"] == pytest.approx(fp32 / (8 * 2_542_080))
+        else:  # hidden layers at the bfloat16 rate, the float32 output layers (8 x 26,624 flops) at float32's
+            seconds = (8 * (2_542_080 - 26_624)) / (r["gemm_gflops"] * 1e9) + 8 * 26_624 / fp32
+            assert r["ceiling_updates_per_s"] == pytest.approx(1 / seconds)
+
+
+def test_update_flops_formula_equals_what_torch_counts_in_a_learner_step():
+    """The roofline's flop count, from layer sizes alone, against torch's FlopCounterMode over one real
+    update (forward and backward of every network); the default networks at batch 256: 0.651 GFLOP."""
+    assert update_gemm_flops(59, 5, [256, 256], 256) == 650_772_480
+    assert update_gemm_flops(59, 5, [256, 256], 256, output_layers_only=True) == 256 * 26_624
+    spec = Bounded(low=torch.full((5,), 0.1), high=torch.full((5,), 1.5), shape=(5,))
+    for hidden, obs, bs in [([16, 8], 7, 4), ([32], 3, 5)]:
+        cfg = AgentConfig(hidden=hidden)
+        learner = Learner(SAC(make_actor(obs, spec, cfg), obs, 5, cfg), cfg)
+        batch = {"observation": torch.randn(bs, obs), "action": spec.rand((bs,)), "reward": torch.randn(bs),
+                 "next_observation": torch.randn(bs, obs), "terminated": torch.tensor([True] + [False] * (bs - 1)),
+                 "discount": torch.full((bs,), 0.99)}
+        with FlopCounterMode(display=False) as counter:
+            learner.step(batch)
+        assert counter.get_total_flops() == update_gemm_flops(obs, 5, hidden, bs)
 
 
 def test_bench_checkpoint_rows(tmp_path, monkeypatch):

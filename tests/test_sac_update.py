@@ -173,6 +173,28 @@ def test_bfloat16_matmuls_match_float32_losses_and_gradients():
         torch.testing.assert_close(x, y, rtol=1e-2, atol=2e-3)
 
 
+@pytest.mark.parametrize("fast", [True, False])
+def test_bfloat16_on_a_cpu_without_bfloat16_matmuls_warns(monkeypatch, fast):
+    """bfloat16 is a speed option: on a CPU that only emulates it (AVX2: ~15x slower than float32, README
+    "Benchmarks") the Learner says so; float32 never warns."""
+    import warnings
+
+    import sfw_rl.agent.sac as sac_module
+
+    monkeypatch.setattr(sac_module, "cpu_has_fast_bfloat16", lambda: fast)
+    cfg16 = AgentConfig(hidden=[8], matmul_dtype="bfloat16")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        Learner(make_sac(cfg16), cfg16)
+        Learner(make_sac(AgentConfig(hidden=[8])), AgentConfig(hidden=[8]))
+    messages = [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
+    if fast:
+        assert messages == []
+    else:
+        assert len(messages) == 1 and messages[0].startswith("agent.matmul_dtype=bfloat16: this CPU (")
+        assert "no bfloat16 matmul instructions" in messages[0]
+
+
 @pytest.mark.parametrize("bad", [{"critic_loss": "l1"}, {"reward_scale": 0.0}, {"matmul_dtype": "float16"},
                                  {"algorithm": "td3", "critic_loss": "smooth_l1"}])
 def test_critic_loss_and_reward_scale_are_validated(bad):

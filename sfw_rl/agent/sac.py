@@ -18,6 +18,7 @@ plain tensors, so no TensorDict work sits in the hot path and ``torch.compile`` 
 from __future__ import annotations
 
 import math
+import warnings
 
 import torch
 import torch._inductor.config
@@ -195,6 +196,21 @@ class SAC(nn.Module):
         return loss_actor, loss_qvalue, loss_alpha, alpha, -logp.detach().mean()
 
 
+def cpu_has_fast_bfloat16() -> bool:
+    """Whether this CPU multiplies bfloat16 matrices in hardware (AVX512-BF16 or AMX, as oneDNN reports):
+    without them bfloat16 matmuls are emulated, ~15x slower than float32 on an AVX2-only core (README
+    "Benchmarks")."""
+    return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+
+
+def warn_slow_matmul_dtype(dtype: torch.dtype, device: str) -> None:
+    """``agent.matmul_dtype=bfloat16`` is a speed option: say so when this CPU would make it a slowdown."""
+    if dtype == torch.bfloat16 and torch.device(device).type == "cpu" and not cpu_has_fast_bfloat16():
+        warnings.warn(f"agent.matmul_dtype=bfloat16: this CPU ({torch.backends.cpu.get_cpu_capability()}) has no "
+                      "bfloat16 matmul instructions, so the update runs emulated bfloat16, far slower than "
+                      "agent.matmul_dtype=float32", RuntimeWarning, stacklevel=3)
+
+
 BATCH_KEYS = ("observation", "action", "reward", "next_observation", "terminated", "discount")
 
 
@@ -210,6 +226,7 @@ class Learner:
     def __init__(self, sac: SAC, cfg: AgentConfig, device: str = "cpu"):
         self.sac = sac
         self.cfg = cfg
+        warn_slow_matmul_dtype(sac.dtype, device)
         fused = torch.device(device).type in ("cpu", "cuda")
         kw = {"lr": cfg.lr, "fused": fused}
         self.actor_params = list(sac.net.parameters())

@@ -9,13 +9,65 @@ import torch
 from sfw_rl.bench.timing import device_sync
 
 
+def _layer_products(sizes: list[int]) -> list[int]:
+    return [a * b for a, b in zip(sizes[:-1], sizes[1:], strict=True)]
+
+
+def update_gemm_flops(obs_size: int, n_act: int, hidden: list[int], batch: int, critics: int = 2,
+                      output_layers_only: bool = False) -> int:
+    """Floating-point operations of the matrix multiplies in one SAC update (``agent/sac.py``), counted
+    from the layer sizes: what no implementation of the same networks and batch can skip.
+
+    Actor (obs -> hidden -> 2 x n_act): a forward on s' for the target and one on s with its backward
+    (weight gradients of every layer, input gradients of all but the first: s needs none). Each critic
+    (obs + n_act -> hidden -> 1): the target's forward on (s', a'), the Q(s, a) forward with weight
+    gradients and input gradients above the first layer, and the actor loss's pass through frozen weights
+    (forward and input gradients down to the action, no weight gradients). 2 flops per multiply-add.
+    ``output_layers_only``: the share of the output layers, which stay float32 under bfloat16 matmuls."""
+    actor = _layer_products([obs_size, *hidden, 2 * n_act])
+    critic = _layer_products([obs_size + n_act, *hidden, 1])
+    if output_layers_only:
+        actor = [0] * (len(actor) - 1) + actor[-1:]
+        critic = [0] * (len(critic) - 1) + critic[-1:]
+    actor_macs = 3 * sum(actor) + sum(actor[1:])
+    critic_macs = 3 * sum(critic) + sum(critic[1:]) + 2 * sum(critic)
+    return 2 * batch * (actor_macs + critics * critic_macs)
+
+
+def gemm_gflops(batch: int, width: int, dtype: torch.dtype = torch.float32, device: str = "cpu",
+                min_time: float = 0.3) -> float:
+    """This machine's rate (GFLOP/s, current torch threads) of the update's dominant matmul: the critic
+    ensemble's hidden layer, [2, batch, width] x [2, width, width] (``torch.baddbmm``)."""
+    sync = device_sync(device)
+    h = torch.randn(2, batch, width, device=device, dtype=dtype)
+    w = torch.randn(2, width, width, device=device, dtype=dtype)
+    b = torch.randn(2, 1, width, device=device, dtype=dtype)
+    for _ in range(3):
+        torch.baddbmm(b, h, w)
+    best = float("inf")
+    for _ in range(3):
+        sync()
+        t0, k = time.perf_counter(), 0
+        while time.perf_counter() - t0 < min_time / 3:
+            torch.baddbmm(b, h, w)
+            k += 1
+        sync()
+        best = min(best, (time.perf_counter() - t0) / k)
+    return 2 * 2 * batch * width * width / best / 1e9
+
+
 def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
               impls=("sacloss", "eager", "compile", "bfloat16")) -> list[dict]:
     """SAC gradient updates/s (actor, twin critics, alpha, target update, sampling included) on a filled
     replay buffer: ``eager`` / ``compile`` = the training's update (``agent/sac.py``: tensor-only loss,
     ensemble critic, per-network clipping; ``agent.compile``), ``bfloat16`` = eager with
     ``agent.matmul_dtype=bfloat16`` (hidden-layer matmuls in bfloat16), ``sacloss`` = TorchRL's ``SACLoss`` over a
-    ``TensorDictReplayBuffer`` with one Adam and one clip over all parameters (the update before issue 16)."""
+    ``TensorDictReplayBuffer`` with one Adam and one clip over all parameters (the update before issue 16).
+
+    Each row also carries the update's roofline: its matmul flops (:func:`update_gemm_flops`) over this
+    machine's measured matmul rate (:func:`gemm_gflops`; under ``bfloat16`` the hidden layers at its bfloat16
+    rate, the output layers at float32's) give the updates/s an
+    update with no other cost would reach (``ceiling_updates_per_s``), and the measured rate's share of it."""
     import tempfile
     from pathlib import Path
 
@@ -37,6 +89,9 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
             "next_observation": torch.randn(n, 59), "terminated": torch.zeros(n, dtype=torch.bool),
             "discount": torch.full((n,), 0.99)}
     rows = []
+    hidden = list(AgentConfig().hidden)
+    dtypes = [torch.float32] + ([torch.bfloat16] if "bfloat16" in impls else [])
+    rates = {dtype: {bs: gemm_gflops(bs, hidden[-1], dtype, device) for bs in batch_sizes} for dtype in dtypes}
     with tempfile.TemporaryDirectory() as tmp:
         for impl in impls:
             for bs in batch_sizes:
@@ -86,8 +141,20 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
                     sync()
                     rate = max(rate, k / (time.perf_counter() - t0))
                     cpu_rate = max(cpu_rate, k / max(time.process_time() - c0, 1e-9))
+                flops = update_gemm_flops(59, 5, list(cfg.hidden), bs)
+                gflops = rates[torch.float32][bs]
+                if impl == "bfloat16":  # hidden layers at the bfloat16 rate, output layers at float32's
+                    out_flops = update_gemm_flops(59, 5, list(cfg.hidden), bs, output_layers_only=True)
+                    gflops = rates[torch.bfloat16][bs]
+                    seconds = (flops - out_flops) / (gflops * 1e9) + out_flops / (rates[torch.float32][bs] * 1e9)
+                else:
+                    seconds = flops / (gflops * 1e9)
+                ceiling = 1.0 / seconds
                 rows.append({"bench": "sac", "device": device, "impl": impl, "batch": bs, "updates_per_s": rate,
-                             "updates_per_cpu_s": cpu_rate, "warmup_s": warm, "threads": torch.get_num_threads()})
+                             "updates_per_cpu_s": cpu_rate, "warmup_s": warm, "threads": torch.get_num_threads(),
+                             "gemm_gflop_per_update": flops / 1e9, "gemm_gflops": gflops,
+                             "ceiling_updates_per_s": ceiling, "of_ceiling": rate / ceiling})
                 print(f"sac {impl:8s} B={bs:4d}: {rate:7.1f} updates/s, {cpu_rate:7.1f} per CPU-second "
-                      f"(warm-up {warm:.1f} s)", flush=True)
+                      f"(warm-up {warm:.1f} s); matmuls {flops / 1e9:.3f} GFLOP at {gflops:.0f} GFLOP/s -> "
+                      f"ceiling {ceiling:.0f} updates/s ({rate / ceiling:.0%} of it)", flush=True)
     return rows
