@@ -50,3 +50,21 @@ def test_bench_checkpoint_rows(tmp_path, monkeypatch):
     monkeypatch.setenv("SFW_BENCH_TMP", str(tmp_path))
     (row,) = bench_checkpoint(sizes=(2000,), interval=100, obs=4)
     assert row["transitions"] == 2000 and row["memmap_s"] >= 0 and row["dumps_s"] >= 0
+
+
+def test_training_projection_and_its_floors():
+    """bench train's projection of a long run from the measured pieces (hand-computed numbers): 300k
+    frames at ratio 1, 4k warm-up frames at 100 frames/s, 50 frames/s while learning, 20 ms updates, one
+    collector worker, 16 evaluations of 30 s, a 30 s baseline, 31 checkpoints of 0.1 s, 100 s start-up."""
+    from sfw_rl.bench.train import RunCosts, project_run
+
+    costs = RunCosts(startup_s=100.0, warmup_frames_per_s=100.0, frames_per_s=50.0, update_s=0.02, workers=1,
+                     eval_s=30.0, baseline_s=30.0, checkpoint_s=0.1)
+    out = project_run(costs, 300_000, 4_000, 1.0, evals=16, ckpts=31, baseline=True, cores=2)
+    fixed = 100 + 40 + 16 * 30 + 30 + 3.1  # start-up, warm-up, evaluations, baseline, checkpoints: 653.1 s
+    assert out["projected_wall_min"] == pytest.approx((fixed + 296_000 / 50) / 60)  # 109.55 min
+    assert out["learner_floor_min"] == pytest.approx((fixed + 296_000 * 0.02) / 60)  # 109.55: learner-bound
+    assert out["cores_floor_min"] == pytest.approx((fixed + (5920 + 2960) / 2) / 60)  # 84.9: both cores busy
+    # no baseline, ratio 0.25: a quarter of the update time, the same collection
+    out = project_run(costs, 300_000, 4_000, 0.25, evals=16, ckpts=31, baseline=False, cores=2)
+    assert out["learner_floor_min"] == pytest.approx((fixed - 30 + 1480) / 60)

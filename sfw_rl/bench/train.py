@@ -2,7 +2,43 @@
 
 from __future__ import annotations
 
+import os
 import time
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class RunCosts:
+    """What ``bench train`` measured, per piece, to project a longer run of the same settings."""
+
+    startup_s: float  # set-up and first batch (worker spawn, compilation)
+    warmup_frames_per_s: float  # collection alone (warm-up batches, no updates)
+    frames_per_s: float  # learning batches: collection and updates together
+    update_s: float  # one update of the learner on its own (no collection beside it)
+    workers: int  # collector processes, each on one thread
+    eval_s: float
+    baseline_s: float
+    checkpoint_s: float
+
+
+def project_run(costs: RunCosts, frames: int, warmup_frames: int, ratio: float, evals: int, ckpts: int,
+                baseline: bool, cores: int) -> dict[str, float]:
+    """Wall time of a ``frames``-frame run, in minutes. ``projected``: start-up + the warm-up frames at the
+    warm-up rate + the other frames at the learning rate + evaluations, baseline and checkpoints. Two
+    floors that no layout of collectors and learner beats on these cores, with the same fixed pieces and
+    warm-up: ``learner_floor``, every update at the learner's own measured speed, one after another (the
+    learner is one process); ``cores_floor``, the updates' CPU time and the learning frames' collection
+    (``workers / warm-up rate`` core-seconds a frame: each worker busy on its core while it only collects)
+    spread over all ``cores`` with no idle moment."""
+    warm = min(warmup_frames, frames)
+    learning = frames - warm
+    fixed = (costs.startup_s + warm / costs.warmup_frames_per_s + evals * costs.eval_s
+             + (costs.baseline_s if baseline else 0.0) + ckpts * costs.checkpoint_s)
+    updates_s = learning * ratio * costs.update_s
+    collect_core_s = learning * costs.workers / costs.warmup_frames_per_s
+    return {"projected_wall_min": (fixed + learning / costs.frames_per_s) / 60,
+            "learner_floor_min": (fixed + updates_s) / 60,
+            "cores_floor_min": (fixed + (updates_s + collect_core_s) / cores) / 60}
 
 
 def bench_train(device: str = "cpu", frames: int = 4096, overrides: tuple[str, ...] = (), ratio: float | None = None,
@@ -55,6 +91,13 @@ def bench_train(device: str = "cpu", frames: int = 4096, overrides: tuple[str, .
             t = time.perf_counter()
             trainer.save()
             extra["checkpoint_s"] = time.perf_counter() - t
+            for _ in range(3):
+                trainer.update()
+            t, k = time.perf_counter(), 0
+            while time.perf_counter() - t < 3.0:
+                trainer.update()
+                k += 1
+            extra["update_s"] = (time.perf_counter() - t) / k
     hist = [h for h in trainer.history if "train/elapsed_s" in h]
     learning = [h for h in hist if h["train/updates"] > 0]
     first, last = (learning[0], learning[-1]) if len(learning) > 1 else (hist[0], hist[-1])
@@ -74,14 +117,17 @@ def bench_train(device: str = "cpu", frames: int = 4096, overrides: tuple[str, .
            "startup_s": wall - hist[-1]["train/elapsed_s"] + hist[0]["train/elapsed_s"] - extra.get("eval_s", 0.0),
            "real_time_factor": fps * cfg.env.agent_period, **extra}
     if project_frames:
-        w = exp.agent.warmup_frames
+        costs = RunCosts(row["startup_s"], warm_fps, fps, extra["update_s"], cfg.collector.workers, extra["eval_s"],
+                         extra["baseline_s"], extra["checkpoint_s"])
         evals = project_frames // exp.evaluation.every_frames + 1  # periodic + final
         ckpts = project_frames // exp.checkpoint_every_frames + 1
-        projected = (row["startup_s"] + w / warm_fps + (project_frames - w) / fps + evals * extra["eval_s"]
-                     + (extra["baseline_s"] if exp.evaluation.baseline else 0.0) + ckpts * extra["checkpoint_s"])
-        row |= {"project_frames": project_frames, "projected_wall_s": projected,
-                "projected_wall_min": projected / 60}
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+        row |= {"project_frames": project_frames, "cores": cores,
+                **project_run(costs, project_frames, exp.agent.warmup_frames, row["ratio"], evals, ckpts,
+                              exp.evaluation.baseline, cores)}
         print(f"train: {fps:.0f} frames/s and {ups:.0f} updates/s at ratio {row['ratio']:.3g}; "
-              f"a {project_frames}-frame "
-              f"run projects to {projected / 60:.1f} min ({evals} evaluations of {extra['eval_s']:.0f} s)", flush=True)
+              f"a {project_frames}-frame run projects to {row['projected_wall_min']:.1f} min ({evals} evaluations "
+              f"of {extra['eval_s']:.0f} s); floors: the learner alone ({1 / extra['update_s']:.0f} updates/s) "
+              f"{row['learner_floor_min']:.1f} min, {cores} cores never idle {row['cores_floor_min']:.1f} min",
+              flush=True)
     return [row]
