@@ -94,6 +94,12 @@ def use_spawn() -> None:
         mp.set_start_method("spawn", force=True)
 
 
+def learner_threads(cfg: TrainConfig) -> int:
+    """Torch threads of the training process (learner, evaluations): ``learner_threads``, else ``threads``;
+    0 = torch's default."""
+    return cfg.learner_threads or cfg.threads
+
+
 def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int):
     kind = cfg.collector.kind
     if kind != "single":
@@ -113,6 +119,10 @@ def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int)
     fns = [functools.partial(make_env, replace(sub, seed=parts.seed + 101 * i), cfg.device, cfg.threads)
            for i in range(n)]
     cls = MultiSyncCollector if kind == "multi_sync" else MultiAsyncCollector
+    # num_threads: TorchRL's multi collectors otherwise cut this process's torch threads to (its threads -
+    # workers), at least 1, which silently undid learner_threads
+    if learner_threads(cfg) > 0:
+        common["num_threads"] = learner_threads(cfg)
     # atomic: each worker keeps its own copy of the weights (and of the exploration probability buffer)
     # and takes the learner's new version between two policy calls, at update_policy_weights_(); without
     # it a worker reads the weights in place while the optimiser writes them
@@ -164,8 +174,8 @@ class Trainer:
     def __init__(self, cfg: TrainConfig, run_dir: Path):
         self.cfg = cfg
         self.run_dir = run_dir
-        if (cfg.learner_threads or cfg.threads) > 0:
-            torch.set_num_threads(cfg.learner_threads or cfg.threads)
+        if learner_threads(cfg) > 0:
+            torch.set_num_threads(learner_threads(cfg))
         torch.manual_seed(cfg.seed)
         self.parts = train_parts(cfg)
         probe: EnvBase = make_env(self.parts, cfg.device)
@@ -380,7 +390,9 @@ class Trainer:
                     break
         finally:
             progress.close()
-            collector.shutdown()
+            collector.shutdown()  # TorchRL's shutdown hands this process threads of its own choosing
+            if learner_threads(cfg) > 0:
+                torch.set_num_threads(learner_threads(cfg))
             stop.restore()
         if stop.signum is not None:
             ckpt = self.save()

@@ -114,3 +114,38 @@ def test_status_line_without_a_progress_bar():
     assert line == ("train: frames 20224/80000 | 95 frames/s | updates 4800 | elapsed 212 s | train success 0.62 | "
                     "last eval success 0.812")
     assert status_line(0, 10, {}, {}) == "train: frames 0/10 | 0 frames/s | updates 0 | elapsed 0 s"
+
+
+@pytest.mark.parametrize("kind", ["multi_async", "multi_sync"])
+def test_learner_threads_hold_beside_multi_collectors(tmp_path, kind):
+    """``learner_threads`` is the learner's torch thread count while its collector workers run and after
+    they stop: TorchRL's multi collectors would otherwise cut it to (threads - workers), at least 1, and
+    hand back a count of their own at shutdown."""
+    import torch
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from sfw_rl.config import register
+    from sfw_rl.train import Trainer
+
+    register()
+    with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
+        cfg = OmegaConf.to_object(compose("train", overrides=[
+            "+experiment=smoke", f"collector.kind={kind}", "collector.workers=1", "threads=1", "learner_threads=2",
+            "evaluation.baseline=false", "evaluation.every_frames=1000", "logger=none"]))
+    previous = torch.get_num_threads()
+    try:
+        trainer = Trainer(cfg, tmp_path / "run")
+        seen = []
+        learn = trainer.learn
+
+        def spy(*args, **kwargs):
+            seen.append(torch.get_num_threads())
+            return learn(*args, **kwargs)
+
+        trainer.learn = spy
+        trainer.run()
+        assert seen == [2, 2, 2, 2]  # 128 frames in batches of 32
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(previous)
