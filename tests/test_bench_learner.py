@@ -68,3 +68,16 @@ def test_training_projection_and_its_floors():
     # no baseline, ratio 0.25: a quarter of the update time, the same collection
     out = project_run(costs, 300_000, 4_000, 0.25, evals=16, ckpts=31, baseline=False, cores=2)
     assert out["learner_floor_min"] == pytest.approx((fixed - 30 + 1480) / 60)
+
+
+def test_benchmarks_name_the_cpu_generation(tmp_path):
+    """A VM's generic model name gets its family and model numbers (the first processor's), and the
+    report carries torch's vector instruction set."""
+    from sfw_rl.bench.common import cpu_model, machine
+
+    info = tmp_path / "cpuinfo"
+    info.write_text("processor\t: 0\nvendor_id\t: AuthenticAMD\ncpu family\t: 23\nmodel\t\t: 49\n"
+                    "model name\t: AMD EPYC\n\nprocessor\t: 1\ncpu family\t: 25\nmodel\t\t: 1\nmodel name\t: other\n")
+    assert cpu_model(str(info)) == "AMD EPYC (family 23, model 49)"
+    assert cpu_model(str(tmp_path / "missing"))  # falls back to the platform's name
+    assert machine()["cpu_capability"] == torch.backends.cpu.get_cpu_capability()
