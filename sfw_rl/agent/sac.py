@@ -198,9 +198,12 @@ class SAC(nn.Module):
 
 def cpu_has_fast_bfloat16() -> bool:
     """Whether this CPU multiplies bfloat16 matrices in hardware (AVX512-BF16 or AMX, as oneDNN reports):
-    without them bfloat16 matmuls are emulated, ~15x slower than float32 on an AVX2-only core (README
-    "Benchmarks")."""
-    return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+    without them bfloat16 matmuls are emulated, 13-15x slower than float32 on an AVX2-only core (README
+    "Benchmarks"). A torch without the probe counts as fast (no warning rather than a false one)."""
+    try:
+        return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+    except (AttributeError, RuntimeError):
+        return True
 
 
 def warn_slow_matmul_dtype(dtype: torch.dtype, device: str) -> None:
