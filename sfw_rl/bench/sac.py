@@ -6,7 +6,9 @@ import time
 
 import torch
 
-from sfw_rl.bench.timing import device_sync
+from sfw_rl.bench.timing import best_seconds, device_sync
+
+OBS, ACT = 59, 5  # the benchmark's observation and action sizes (the paper's observation)
 
 
 def _layer_products(sizes: list[int]) -> list[int]:
@@ -38,21 +40,10 @@ def gemm_gflops(batch: int, width: int, dtype: torch.dtype = torch.float32, devi
                 min_time: float = 0.3) -> float:
     """This machine's rate (GFLOP/s, current torch threads) of the update's dominant matmul: the critic
     ensemble's hidden layer, [2, batch, width] x [2, width, width] (``torch.baddbmm``)."""
-    sync = device_sync(device)
     h = torch.randn(2, batch, width, device=device, dtype=dtype)
     w = torch.randn(2, width, width, device=device, dtype=dtype)
     b = torch.randn(2, 1, width, device=device, dtype=dtype)
-    for _ in range(3):
-        torch.baddbmm(b, h, w)
-    best = float("inf")
-    for _ in range(3):
-        sync()
-        t0, k = time.perf_counter(), 0
-        while time.perf_counter() - t0 < min_time / 3:
-            torch.baddbmm(b, h, w)
-            k += 1
-        sync()
-        best = min(best, (time.perf_counter() - t0) / k)
+    best = best_seconds(lambda: torch.baddbmm(b, h, w), repeats=3, min_time=min_time, sync=device_sync(device))
     return 2 * 2 * batch * width * width / best / 1e9
 
 
@@ -85,8 +76,8 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
     spec = Bounded(low=torch.tensor([0.1, 0.1, 0.1, 0.5, 0.5]), high=torch.tensor([1.5, 1.0, 1.0, 3.0, 3.0]),
                    shape=(5,), device=device)
     n = 10_000
-    data = {"observation": torch.randn(n, 59), "action": spec.rand((n,)).cpu(), "reward": torch.randn(n),
-            "next_observation": torch.randn(n, 59), "terminated": torch.zeros(n, dtype=torch.bool),
+    data = {"observation": torch.randn(n, OBS), "action": spec.rand((n,)).cpu(), "reward": torch.randn(n),
+            "next_observation": torch.randn(n, OBS), "terminated": torch.zeros(n, dtype=torch.bool),
             "discount": torch.full((n,), 0.99)}
     rows = []
     hidden = list(AgentConfig().hidden)
@@ -98,8 +89,9 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
                 cfg = AgentConfig(batch_size=bs, compile=impl == "compile",
                                   matmul_dtype="bfloat16" if impl == "bfloat16" else "float32")
                 if impl == "sacloss":
-                    actor = make_actor(59, spec, cfg).to(device)
-                    qnet = MLP(in_features=64, out_features=1, num_cells=list(cfg.hidden), activation_class=nn.ReLU)
+                    actor = make_actor(OBS, spec, cfg).to(device)
+                    qnet = MLP(in_features=OBS + ACT, out_features=1, num_cells=list(cfg.hidden),
+                               activation_class=nn.ReLU)
                     loss = SACLoss(actor_network=actor, qvalue_network=ValueOperator(qnet, ["observation", "action"]),
                                    num_qvalue_nets=2, loss_function="l2", delay_qvalue=True).to(device)
                     loss.make_value_estimator(gamma=cfg.gamma)
@@ -121,7 +113,7 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
                         opt.step()
                         target.step()
                 else:
-                    learner = Learner(SAC(make_actor(59, spec, cfg), 59, 5, cfg).to(device), cfg, device)
+                    learner = Learner(SAC(make_actor(OBS, spec, cfg), OBS, ACT, cfg).to(device), cfg, device)
                     buf = MemmapReplay(n, Path(tmp) / f"{impl}_{bs}", undo_rows=0)
                     buf.extend(data)
 
@@ -141,10 +133,10 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
                     sync()
                     rate = max(rate, k / (time.perf_counter() - t0))
                     cpu_rate = max(cpu_rate, k / max(time.process_time() - c0, 1e-9))
-                flops = update_gemm_flops(59, 5, list(cfg.hidden), bs)
+                flops = update_gemm_flops(OBS, ACT, list(cfg.hidden), bs)
                 gflops = rates[torch.float32][bs]
                 if impl == "bfloat16":  # hidden layers at the bfloat16 rate, output layers at float32's
-                    out_flops = update_gemm_flops(59, 5, list(cfg.hidden), bs, output_layers_only=True)
+                    out_flops = update_gemm_flops(OBS, ACT, list(cfg.hidden), bs, output_layers_only=True)
                     gflops = rates[torch.bfloat16][bs]
                     seconds = (flops - out_flops) / (gflops * 1e9) + out_flops / (rates[torch.float32][bs] * 1e9)
                 else:

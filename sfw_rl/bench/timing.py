@@ -8,7 +8,8 @@ measured the same way.
 ``sync`` is called after every timed call (and inside the clock), so that CUDA work queued by the call is
 counted; :func:`device_sync` gives the right one for a device. The learner slices (``sac``, ``train``,
 ``checkpoint``) time whole phases with ``time.perf_counter`` directly, because what they report (CPU-time
-rates, warm-up seconds, one checkpoint write) is not a repeated call.
+rates, warm-up seconds, one checkpoint write) is not a repeated call; their repeated pieces (the matmul
+rate of ``sac``'s roofline, the learner's own update speed in ``train``) use the clocks here.
 """
 
 from __future__ import annotations

@@ -6,6 +6,8 @@ import os
 import time
 from dataclasses import dataclass
 
+from sfw_rl.bench.timing import calls_per_second, device_sync
+
 
 @dataclass(frozen=True)
 class RunCosts:
@@ -91,13 +93,7 @@ def bench_train(device: str = "cpu", frames: int = 4096, overrides: tuple[str, .
             t = time.perf_counter()
             trainer.save()
             extra["checkpoint_s"] = time.perf_counter() - t
-            for _ in range(3):
-                trainer.update()
-            t, k = time.perf_counter(), 0
-            while time.perf_counter() - t < 3.0:
-                trainer.update()
-                k += 1
-            extra["update_s"] = (time.perf_counter() - t) / k
+            extra["update_s"] = 1.0 / calls_per_second(trainer.update, min_time=3.0, sync=device_sync(device))
     hist = [h for h in trainer.history if "train/elapsed_s" in h]
     learning = [h for h in hist if h["train/updates"] > 0]
     first, last = (learning[0], learning[-1]) if len(learning) > 1 else (hist[0], hist[-1])
