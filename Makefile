@@ -15,11 +15,16 @@ $(STAMP): pyproject.toml constraints.txt
 train: $(STAMP)
 	$(BIN)/python -m sfw_rl.train +experiment=sac_default
 
+# Tests run in TEST_WORKERS processes (pytest-xdist; each test is single-threaded, see tests/conftest.py),
+# handed out one at a time so a long test never holds up a queue. TEST_WORKERS=0 runs them in this process.
+TEST_WORKERS ?= 2
+PYTEST := $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist worksteal
+
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(PYTEST)
 
 test-fast: $(STAMP)  # the unit tests only (no integration marker): a few minutes
-	$(BIN)/python -m pytest -m "not integration"
+	$(PYTEST) -m "not integration"
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
