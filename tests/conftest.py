@@ -1,5 +1,6 @@
 """Shared fixtures: small worlds built in code, so tests never depend on map files changing."""
 
+import sfw_rl  # noqa: F401, I001 -- before torch: lets MKL use its vector kernels on AMD (sfw_rl/mkl_on_amd.py)
 import pytest
 import torch
 

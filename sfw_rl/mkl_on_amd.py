@@ -1,0 +1,115 @@
+"""Let Intel MKL use its vector kernels on AMD CPUs.
+
+torch's CPU wheels do their float32 matmuls in Intel MKL, and MKL picks its kernels only after asking
+``mkl_serv_intel_cpu_true()`` whether the CPU is an Intel one. On AMD the answer is no, and MKL runs
+slower generic kernels even where the CPU has AVX2 and FMA: on a Zen 2 EPYC a 256 x 256 float32 matmul
+makes ~62 GFLOP/s on one thread instead of ~80, and the SAC update is ~15% slower (README "Benchmarks").
+
+A one-line shared library that defines ``mkl_serv_intel_cpu_true`` to return 1, loaded into the process's
+global symbol scope *before* torch, answers yes; MKL then picks its kernels from the CPU's instruction
+flags as it does on Intel (AVX2 on Zen 2, AVX-512 on Zen 4). This is the workaround PyTorch's maintainers
+give for AMD CPUs (there as ``LD_PRELOAD``; here without restarting the process).
+
+``import sfw_rl`` calls :func:`enable` once, so every entry point (``python -m sfw_rl.*``, the collectors'
+worker processes, the tests) gets it before its first ``import torch``. It never raises: where it cannot
+apply it records why (:func:`status`; ``bench`` reports carry it as ``mkl_on_amd``). The library is built
+once with the C compiler ``torch.compile`` needs anyway and cached under ``$XDG_CACHE_HOME/sfw_rl``.
+``SFW_RL_MKL_ON_AMD=0`` turns it off (float32 matmuls then round as before on AMD).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ENV = "SFW_RL_MKL_ON_AMD"
+SOURCE = "int mkl_serv_intel_cpu_true(void) { return 1; }\n"
+
+_status = "not tried"
+
+
+def status() -> str:
+    """What :func:`enable` did in this process: ``enabled`` or why not."""
+    return _status
+
+
+def is_amd(cpuinfo: str = "/proc/cpuinfo") -> bool:
+    """Whether the first CPU in ``cpuinfo`` reports the vendor ``AuthenticAMD`` (Linux; False elsewhere)."""
+    try:
+        with open(cpuinfo) as f:
+            for line in f:
+                key, sep, value = line.partition(":")
+                if sep and key.strip() == "vendor_id":
+                    return value.strip() == "AuthenticAMD"
+    except OSError:
+        pass
+    return False
+
+
+def _cache_dir() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "sfw_rl"
+
+
+def build_library(directory: Path | None = None) -> Path:
+    """The shared library defining ``mkl_serv_intel_cpu_true``, compiled once (named by a hash of its
+    source and compiler, so an edit or another compiler builds a new one). Written to a temporary name and
+    renamed, so processes starting together never load a half-written file. Raises ``RuntimeError`` with
+    the reason when no C compiler is found or it fails."""
+    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    if not compiler:
+        raise RuntimeError("no C compiler (cc, gcc or clang) on PATH")
+    key = hashlib.sha256(f"{SOURCE}{compiler}{sys.platform}".encode()).hexdigest()[:12]
+    for base in ([directory] if directory else [_cache_dir(), Path(tempfile.gettempdir()) / f"sfw_rl-{os.getuid()}"]):
+        target = base / f"mkl_intel_cpu_true-{key}.so"
+        if target.exists():
+            return target
+        try:
+            base.mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryDirectory(dir=base) as tmp:
+                src, out = Path(tmp) / "shim.c", Path(tmp) / "shim.so"
+                src.write_text(SOURCE)
+                try:
+                    run = subprocess.run([*shlex.split(compiler), "-shared", "-fPIC", "-O2", "-o", str(out), str(src)],
+                                         capture_output=True, text=True, timeout=60)
+                except FileNotFoundError as err:
+                    raise RuntimeError(f"C compiler {compiler!r} not found") from err
+                if run.returncode != 0:
+                    raise RuntimeError(f"{compiler} failed: {run.stderr.strip().splitlines()[-1:]}")
+                os.replace(out, target)
+            return target
+        except OSError:
+            continue  # not writable: the next place
+    raise RuntimeError("no writable cache directory for the library")
+
+
+def enable(cpuinfo: str = "/proc/cpuinfo", setting: str | None = None) -> str:
+    """Load the library into the global symbol scope when this is an AMD CPU on Linux and torch is not
+    imported yet (MKL binds the function when torch loads; afterwards it is too late). ``setting`` overrides
+    the ``SFW_RL_MKL_ON_AMD`` environment variable (``0`` = off). Returns :func:`status`."""
+    global _status
+    if _status == "enabled":
+        return _status
+    setting = os.environ.get(ENV, "1") if setting is None else setting
+    if setting.strip().lower() in ("0", "false", "off", "no"):
+        _status = f"off ({ENV}={setting})"
+    elif not sys.platform.startswith("linux"):
+        _status = f"not Linux ({sys.platform})"
+    elif not is_amd(cpuinfo):
+        _status = "not an AMD CPU"
+    elif "torch" in sys.modules:
+        _status = "torch was imported before sfw_rl: too late to apply"
+    else:
+        try:
+            ctypes.CDLL(str(build_library()), mode=os.RTLD_GLOBAL | os.RTLD_NOW)
+            _status = "enabled"
+        except (RuntimeError, OSError, subprocess.SubprocessError) as err:
+            _status = f"failed: {err}"
+    return _status
