@@ -58,21 +58,34 @@ def _cache_dir() -> Path:
     return Path(base) / "sfw_rl"
 
 
+def _private(path: Path) -> bool:
+    """Owned by this user and writable by nobody else: a library is only ever loaded from such a place
+    (another user who could write it could run code in this process)."""
+    st = path.stat()
+    return st.st_uid == os.getuid() and not st.st_mode & 0o022
+
+
 def build_library(directory: Path | None = None) -> Path:
     """The shared library defining ``mkl_serv_intel_cpu_true``, compiled once (named by a hash of its
-    source and compiler, so an edit or another compiler builds a new one). Written to a temporary name and
-    renamed, so processes starting together never load a half-written file. Raises ``RuntimeError`` with
-    the reason when no C compiler is found or it fails."""
+    source and compiler, so an edit or another compiler builds a new one) into a private directory: the
+    cache, else ``$TMPDIR/sfw_rl-<uid>``. Written to a temporary name and renamed, so processes starting
+    together never load a half-written file. Raises ``RuntimeError`` with the reason when there is no C
+    compiler, it fails, or no private writable directory exists."""
     compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
     if not compiler:
         raise RuntimeError("no C compiler (cc, gcc or clang) on PATH")
     key = hashlib.sha256(f"{SOURCE}{compiler}{sys.platform}".encode()).hexdigest()[:12]
-    for base in ([directory] if directory else [_cache_dir(), Path(tempfile.gettempdir()) / f"sfw_rl-{os.getuid()}"]):
+    bases = [directory] if directory else [_cache_dir(), Path(tempfile.gettempdir()) / f"sfw_rl-{os.getuid()}"]
+    for base in bases:
         target = base / f"mkl_intel_cpu_true-{key}.so"
-        if target.exists():
-            return target
         try:
-            base.mkdir(parents=True, exist_ok=True)
+            base.mkdir(mode=0o700, parents=True, exist_ok=True)
+            if not _private(base):
+                continue
+            if target.exists():
+                if _private(target):
+                    return target
+                continue
             with tempfile.TemporaryDirectory(dir=base) as tmp:
                 src, out = Path(tmp) / "shim.c", Path(tmp) / "shim.so"
                 src.write_text(SOURCE)
@@ -83,11 +96,12 @@ def build_library(directory: Path | None = None) -> Path:
                     raise RuntimeError(f"C compiler {compiler!r} not found") from err
                 if run.returncode != 0:
                     raise RuntimeError(f"{compiler} failed: {run.stderr.strip().splitlines()[-1:]}")
+                os.chmod(out, 0o755)
                 os.replace(out, target)
             return target
         except OSError:
             continue  # not writable: the next place
-    raise RuntimeError("no writable cache directory for the library")
+    raise RuntimeError("no private writable directory for the library (cache or temporary directory)")
 
 
 def enable(cpuinfo: str = "/proc/cpuinfo", setting: str | None = None) -> str:

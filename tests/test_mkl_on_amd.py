@@ -44,6 +44,16 @@ def test_library_answers_intel_and_is_built_once(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no temporary left behind
 
 
+@needs_cc
+def test_a_directory_others_can_write_is_never_used(tmp_path):
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    shared.chmod(0o777)
+    with pytest.raises(RuntimeError, match="no private writable directory"):
+        mkl_on_amd.build_library(shared)
+    assert not list(shared.iterdir())
+
+
 def test_refusals_name_their_reason(tmp_path, monkeypatch):
     (tmp_path / "amd").write_text(AMD)
     (tmp_path / "intel").write_text(INTEL)
