@@ -8,6 +8,8 @@ from pathlib import Path
 
 import torch
 
+from sfw_rl import mkl_on_amd
+
 
 def cpu_model(cpuinfo: str = "/proc/cpuinfo") -> str:
     """The CPU's model name with its family and model numbers: cloud VMs often report a generic name
@@ -31,8 +33,6 @@ def machine() -> dict:
     """The machine a benchmark ran on: CPU model, cores, torch's vector instruction set (AVX2, AVX512...),
     whether MKL runs its vector kernels on an AMD CPU (``sfw_rl.mkl_on_amd``; they move float32 matmul
     rates by ~30% there), torch and its threads, Python, and the GPU when there is one."""
-    from sfw_rl import mkl_on_amd
-
     info = {"cpu": cpu_model(), "cpu_capability": torch.backends.cpu.get_cpu_capability(),
             "mkl_on_amd": mkl_on_amd.status(), "cores": os.cpu_count(),
             "torch": torch.__version__, "threads": torch.get_num_threads(), "python": platform.python_version()}
