@@ -66,13 +66,18 @@ def _private(path: Path) -> bool:
     return st.st_uid == os.getuid() and not st.st_mode & 0o022
 
 
+def find_c_compiler() -> str | None:
+    """``$CC``, else the first of cc, gcc, clang on PATH; None when there is none."""
+    return os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+
+
 def build_library(directory: Path | None = None) -> Path:
     """The shared library defining ``mkl_serv_intel_cpu_true``, compiled once (named by a hash of its
     source and compiler, so an edit or another compiler builds a new one) into a private directory: the
     cache, else ``$TMPDIR/sfw_rl-<uid>``. Written to a temporary name and renamed, so processes starting
     together never load a half-written file. Raises ``RuntimeError`` with the reason when there is no C
     compiler, it fails, or no private writable directory exists."""
-    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    compiler = find_c_compiler()
     if not compiler:
         raise RuntimeError("no C compiler (cc, gcc or clang) on PATH")
     key = hashlib.sha256(f"{SOURCE}{compiler}{sys.platform}".encode()).hexdigest()[:12]

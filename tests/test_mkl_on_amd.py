@@ -4,7 +4,6 @@ applies and when it refuses, and that float32 matmuls stay correct with it."""
 import ctypes
 import json
 import os
-import shutil
 import subprocess
 import sys
 
@@ -14,8 +13,7 @@ from sfw_rl import mkl_on_amd
 
 AMD = "processor\t: 0\nvendor_id\t: AuthenticAMD\ncpu family\t: 23\n\nprocessor\t: 1\nvendor_id\t: AuthenticAMD\n"
 INTEL = "processor\t: 0\nvendor_id\t: GenuineIntel\ncpu family\t: 6\n"
-needs_cc = pytest.mark.skipif(not (os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-                                   or shutil.which("clang")), reason="no C compiler")
+needs_cc = pytest.mark.skipif(mkl_on_amd.find_c_compiler() is None, reason="no C compiler")
 
 
 def test_vendor_is_read_from_cpuinfo(tmp_path):
@@ -28,9 +26,8 @@ def test_vendor_is_read_from_cpuinfo(tmp_path):
 
 def test_this_test_process_has_it_where_it_applies():
     """conftest imports sfw_rl before torch, so on an AMD CPU the suite runs with MKL's vector kernels."""
-    expected = "enabled" if mkl_on_amd.is_amd() and os.environ.get(mkl_on_amd.ENV, "1") != "0" else None
-    if expected:
-        assert mkl_on_amd.status() == expected
+    if mkl_on_amd.is_amd() and os.environ.get(mkl_on_amd.ENV, "1") != "0":
+        assert mkl_on_amd.status() == "enabled"
     else:
         assert mkl_on_amd.status() != "enabled"
 
