@@ -124,6 +124,22 @@ def test_rows_are_independent_and_batched():
             assert torch.equal(a[i:i + 1], b)
 
 
+def test_compiled_transform_gives_the_same_distances():
+    """``compile: true`` builds the grid in float32 (inductor's CPU kernels are slow on bytes) and must give
+    the eager uint8 transform's squared distances exactly, marks at the region's edge included."""
+    wt = build_world_tensors(load_world("default"), "cpu")
+    inp = random_inputs(wt, 5, 4, PlannerConfig(), seed=12)
+    args = (5.0, 0.05, 0.55, 0.4, 3.0, 2.5, 1.5, torch.device("cpu"), torch.float32)
+    eager, compiled = LocalCostmap(*args), LocalCostmap(*args, compile=True)
+    assert (eager.grid_dtype, compiled.grid_dtype) == (torch.uint8, torch.float32)
+    scan = (inp.pose, inp.scan_points, inp.scan_mask)
+    a, b = eager.build(*scan), compiled.build(*scan)
+    assert torch.equal(a[0].long(), b[0].long()) and torch.equal(a[1], b[1]) and torch.equal(a[2], b[2])
+    assert (a[0] == 0).any() and (a[0] > eager.k ** 2).any()  # marked cells and cells with none in reach
+    assert torch.equal(eager.lookup(*a, inp.pose[:, :1], inp.pose[:, 1:2]),
+                       compiled.lookup(*b, inp.pose[:, :1], inp.pose[:, 1:2]))
+
+
 def test_config_validation():
     with pytest.raises(ValueError, match="planner.costmap"):
         PlannerConfig(costmap="voxel").validate()

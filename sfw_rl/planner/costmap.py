@@ -10,8 +10,9 @@ implicit (docs/planner.md, "Local costmap", says where this departs from nav2).
 
 Only the part of the window a rollout can reach (``reach`` metres around the robot) gets inflated costs:
 rollouts never leave it, and the distance transform is the costly part. The transform is a truncated
-separable squared-distance transform over ``ceil(inflation / resolution)`` cell offsets in uint8 (squared
-cell distances up to 121 fit), a loop over kernel offsets only, never over rows, beams or cells.
+separable squared-distance transform over ``ceil(inflation / resolution)`` cell offsets in uint8 (float32
+when compiled; squared cell distances up to 121 fit), a loop over kernel offsets only, never over rows,
+beams or cells.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import math
 import torch
 from torch import Tensor
 
-_NONE = 130  # uint8 "free cell": above every squared offset that counts (k^2 = 121), _NONE + k^2 < 256
+_NONE = 130  # "free cell": above every squared offset that counts (k^2 = 121), _NONE + k^2 < 256
 
 
 class LocalCostmap:
@@ -44,13 +45,18 @@ class LocalCostmap:
         cost = torch.where(d <= inscribed + 1e-9, torch.full_like(cost, math.inf), cost)
         self.table = torch.cat((cost, torch.zeros(256 - cost.numel(), dtype=torch.float64))).to(device, dtype)
 
+        # The grid's dtype: uint8 in eager mode (the fastest there: 0.9 ms for 16 rows on one thread, float32
+        # 1.6 ms); float32 when compiled, where inductor's CPU kernels work in 8-lane vectors whatever the dtype,
+        # so uint8 loads go through a partial-vector copy per tap and ran 6x slower than float32 (2.5 vs
+        # 0.4 ms for 16 rows, 152 vs 22 ms for 1024). Every value is an integer up to 251: exact in both.
+        self.grid_dtype = torch.float32 if compile else torch.uint8
         self._transform = torch.compile(self._transform_impl, dynamic=True) if compile else self._transform_impl
 
-    def _transform_impl(self, occ: Tensor) -> Tensor:
-        """Squared cell distance [B, side, side] (uint8) of each query cell to the nearest mark of ``occ``
-        [B, n, n] (uint8 0/1), truncated: values above k^2 mean none within the kernel."""
+    def _transform_impl(self, base: Tensor) -> Tensor:
+        """Squared cell distance [B, side, side] (``grid_dtype``) of each query cell to the nearest mark of
+        ``base`` [B, n, n] (0 marked, ``_NONE`` free), truncated: values above k^2 mean none within the
+        kernel. Only adds, minimums and a clamp (no multiply: inductor has no vector byte multiply on AVX2)."""
         q, k = self.q, self.k
-        base = (1 - occ) * _NONE  # 0 marked, _NONE free
         # pass 1, along x, for the query columns (only adds and minimums)
         g = base[:, :, k:k + 2 * q + 1]
         for dx in range(1, k + 1):
@@ -72,7 +78,7 @@ class LocalCostmap:
         return 2 * self.q + 1
 
     def build(self, pose: Tensor, points: Tensor, mask: Tensor) -> tuple[Tensor, Tensor, Tensor]:
-        """Squared cell distances to the nearest mark (uint8, > k^2: none within the inflation radius) of
+        """Squared cell distances to the nearest mark (``grid_dtype``, > k^2: none within the inflation radius) of
         every row's reachable region [B, side*side] (flat, row-major), and the world x, y [B,1] of its cell
         (0, 0)'s lower-left corner, from the scan's end points [B,S,2] and hit mask [B,S]. :meth:`lookup`
         turns them into costs."""
@@ -92,10 +98,10 @@ class LocalCostmap:
         flat = (row * n + col).long().clamp(0, n * n - 1) + torch.arange(b, device=pose.device).unsqueeze(-1) * (n * n)
         dump = b * n * n  # invalid hits land in one extra slot
         flat = torch.where(ok, flat, torch.full_like(flat, dump))
-        occ = torch.zeros(b * n * n + 1, dtype=torch.uint8, device=pose.device)
-        occ.index_fill_(0, flat.reshape(-1), 1)
-        occ = occ[:-1].view(b, n, n)
-        cost = self._transform(occ).reshape(b, -1)  # uint8 squared distances; costs come at lookup
+        base = torch.full((b * n * n + 1,), _NONE, dtype=self.grid_dtype, device=pose.device)
+        base.index_fill_(0, flat.reshape(-1), 0)  # 0 at the marks, _NONE elsewhere
+        base = base[:-1].view(b, n, n)
+        cost = self._transform(base).reshape(b, -1)  # squared cell distances; costs come at lookup
         ox = ((cx - q) * res).unsqueeze(-1).to(self.dtype)
         oy = ((cy - q) * res).unsqueeze(-1).to(self.dtype)
         return cost, ox, oy
