@@ -13,7 +13,7 @@ from torchrl.objectives import SACLoss
 
 from sfw_rl.agent.config import AgentConfig
 from sfw_rl.agent.replay import MemmapReplay
-from sfw_rl.agent.sac import SAC, Learner, make_actor
+from sfw_rl.agent.sac import BATCH_KEYS, SAC, Learner, make_actor
 from sfw_rl.train import to_transitions
 
 OBS, ACT = 7, 5
@@ -245,9 +245,39 @@ def test_target_follows_with_tau_and_alpha_learns():
     assert sac.log_alpha.item() == pytest.approx(math.log(0.2)) and "alpha" not in Learner(sac, fixed).optim
 
 
+def test_output_grad_relu_gives_the_same_gradients():
+    """The ReLU that keeps its output for the backward (what a compiled CPU update uses in the actor
+    loss's frozen critic pass) gives bit-identical losses and gradients to ``relu_`` in eager mode, and
+    only a pass through frozen weights uses it."""
+    cfg = AgentConfig(hidden=[16, 16])
+    grads, b = [], batch(8)
+    for flag in (False, True):
+        sac = make_sac(cfg)
+        sac.critic.output_grad_relu = flag
+        torch.manual_seed(0)
+        out = sac.losses(*(b[k] for k in BATCH_KEYS))
+        (out[0] + out[1] + out[2]).backward()
+        grads.append([out[0].detach(), out[1].detach()] + [p.grad for p in sac.parameters() if p.grad is not None])
+    assert len(grads[0]) == len(grads[1]) > 2
+    for a, b in zip(*grads, strict=True):
+        assert torch.equal(a, b)
+    obs, act = batch(4)["observation"], batch(4)["action"]
+    critic = make_sac(cfg).critic
+    critic.output_grad_relu = True
+    q = critic(obs, act)  # trainable weights: the in-place relu (its backward needs no output)
+    assert "ReLUOutputGrad" not in str(q.grad_fn.next_functions)
+    frozen = critic(obs, act.requires_grad_(), [p.detach() for p in critic.params()])
+    node, names = frozen.grad_fn, set()
+    while node is not None:
+        names.add(type(node).__name__)
+        node = next((n for n, _ in node.next_functions if n is not None), None)
+    assert any("ReLUOutputGrad" in n for n in names), names
+
+
 def test_compiled_update_equals_eager():
     cfg = AgentConfig(hidden=[16, 16])
     eager, compiled = Learner(make_sac(cfg), cfg), Learner(make_sac(cfg), AgentConfig(hidden=[16, 16], compile=True))
+    assert compiled.sac.critic.output_grad_relu and not eager.sac.critic.output_grad_relu
     for i in range(3):
         b = batch(8, seed=i)
         torch.manual_seed(i)

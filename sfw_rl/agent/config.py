@@ -67,7 +67,9 @@ class AgentConfig:
     matmul_dtype: str = "float32"
     reward_scale: float = 1.0  # sac: rewards are multiplied by this in the TD target only (not in the logs)
     n_steps: int = 1  # sac, td3: n-step returns (TorchRL MultiStep on the collected batches); 1 = one-step TD
-    compile: bool = False  # sac: torch.compile the update's loss (forward + backward): ~3x updates/s, ~20 s once
+    # sac: torch.compile the update's loss (forward + backward), ~5-30 s once per process; on this project's
+    # 2-core AMD VM 1.1x eager's updates/s at batch 256 and 1.3x at batch 32 (README "Benchmarks")
+    compile: bool = False
     cudagraphs: bool = False  # sac on CUDA: also capture the compiled step in a CUDA graph ("reduce-overhead")
     td3: TD3Config = field(default_factory=TD3Config)
     ppo: PPOConfig = field(default_factory=PPOConfig)

@@ -67,9 +67,48 @@ def actor_net(actor: ProbabilisticActor) -> nn.Module:
     return actor.module[0].module
 
 
+@torch.library.custom_op("sfw_rl::relu_backward", mutates_args=())
+def relu_backward(grad: torch.Tensor, out: torch.Tensor) -> torch.Tensor:
+    """ReLU's gradient from its output, as eager autograd computes it (``threshold_backward``), as an op
+    the compiler cannot look into (see :class:`ReLUOutputGrad`)."""
+    return torch.ops.aten.threshold_backward(grad, out, 0.0)
+
+
+@relu_backward.register_fake
+def _relu_backward_shape(grad: torch.Tensor, out: torch.Tensor) -> torch.Tensor:
+    return torch.empty_like(grad)
+
+
+class ReLUOutputGrad(torch.autograd.Function):
+    """ReLU that keeps its float32 output for the backward instead of letting a compiled graph keep a
+    boolean mask. Where only input gradients flow (the actor loss's pass through frozen critic weights)
+    inductor otherwise saves ``out <= 0`` as bools, and its AVX2 CPU kernels convert float masks to and
+    from bools element by element: 1.9 ms per [2, 256, 256] mask stored, against 0.06 ms for the eager
+    backward (AMD EPYC Zen 2, one thread), which made the compiled update slower than eager at batch 256.
+    Same numbers as ``relu`` (same forward, same backward op)."""
+
+    @staticmethod
+    def forward(x: torch.Tensor) -> torch.Tensor:
+        return x.relu()
+
+    @staticmethod
+    def setup_context(ctx, inputs, output) -> None:
+        ctx.save_for_backward(output)
+
+    @staticmethod
+    def backward(ctx, grad: torch.Tensor) -> torch.Tensor:
+        (out,) = ctx.saved_tensors
+        return relu_backward(grad, out)
+
+
 class EnsembleCritic(nn.Module):
     """``n`` Q networks (MLP over [observation, action], ReLU) as stacked weights: one batched matmul
-    per layer for the whole ensemble. Each member is initialised like ``nn.Linear``."""
+    per layer for the whole ensemble. Each member is initialised like ``nn.Linear``.
+
+    ``output_grad_relu`` (set by a :class:`Learner` that compiles on a CPU): a pass through frozen
+    weights that needs gradients uses :class:`ReLUOutputGrad`."""
+
+    output_grad_relu: bool = False
 
     def __init__(self, in_features: int, hidden: list[int], n: int = 2):
         super().__init__()
@@ -96,6 +135,8 @@ class EnsembleCritic(nn.Module):
         the module's own (the detached critic of the actor loss, the bfloat16 hidden layers)."""
         if params is None:
             params = self.params()
+        frozen_with_grad = (self.output_grad_relu and torch.is_grad_enabled()
+                            and not any(p.requires_grad for p in params))
         h = torch.cat([obs, action], -1).to(params[0].dtype)
         h = h.expand(params[0].shape[0], *h.shape)  # every member sees the same batch: [n, B, in]
         for i in range(0, len(params), 2):
@@ -103,7 +144,8 @@ class EnsembleCritic(nn.Module):
                 h = h.to(params[i].dtype)  # the Q value itself in float32
             h = torch.baddbmm(params[i + 1], h, params[i])
             if i + 2 < len(params):
-                h = h.relu_()  # in place: baddbmm's backward does not need its output (~10% of the update)
+                # in place: baddbmm's backward does not need its output (~10% of the update)
+                h = ReLUOutputGrad.apply(h) if frozen_with_grad else h.relu_()
         return h.squeeze(-1)
 
 
@@ -240,6 +282,7 @@ class Learner:
         if isinstance(sac.log_alpha, nn.Parameter):
             self.optim["alpha"] = torch.optim.Adam([sac.log_alpha], **kw)
         self._losses = sac.losses
+        sac.critic.output_grad_relu = cfg.compile and torch.device(device).type == "cpu"
         if cfg.compile:
             # the compiled step draws its noise from torch's global generator like the eager one (same
             # numbers, and a checkpointed RNG state resumes it exactly)
