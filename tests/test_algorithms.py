@@ -170,3 +170,16 @@ def test_resume_refuses_a_checkpoint_of_another_algorithm(tmp_path):
 def test_bad_algorithm_settings_fail_in_one_line(overrides, message):
     with pytest.raises(ValueError, match=message):
         validate_train(config(*overrides))
+
+
+@pytest.mark.parametrize("experiment", sorted(p.stem for p in (ROOT / "conf" / "experiment").glob("*.yaml")))
+def test_every_experiment_composes_and_validates(experiment):
+    """Each shipped experiment composes into the schema and passes the range checks (a key renamed in a
+    schema, or a bad value, fails here rather than minutes into a run)."""
+    register()
+    with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
+        cfg = OmegaConf.to_object(compose("train", overrides=[f"+experiment={experiment}"]))
+    validate_train(cfg)
+    assert cfg.name == experiment
+    if experiment == "sac_ratio1":  # one update per frame, with the compiled update (README "Benchmarks")
+        assert cfg.agent.updates_per_batch == cfg.collector.frames_per_batch and cfg.agent.compile

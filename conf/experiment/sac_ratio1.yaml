@@ -7,4 +7,7 @@ defaults:
 name: sac_ratio1
 agent:
   updates_per_batch: 256  # = collector.frames_per_batch: ratio 1
+  # the compiled update: 1.1x eager's updates/s at batch 256 on the 2-core AMD VM (66 vs 74 min projected,
+  # README "Benchmarks"); ~5-30 s of compilation once
+  compile: true
 collector: {kind: multi_async, workers: 1, frames_per_batch: 256, total_frames: 300000}
