@@ -138,8 +138,12 @@ def test_mutual_social_force_sums_the_reference_pair_both_ways():
     vx = torch.tensor([[0.5, -1.0, 0.0, 0.0]], dtype=torch.float64)
     vy = torch.zeros(1, 4, dtype=torch.float64)
     mask = torch.tensor([[True, True, True, False]])
-    for pairs in (None, upper_pairs(4)):
-        fx, fy = mutual_social_force(px, py, vx, vy, mask, P, pairs)
+    from sfw_rl.sim.sfm import pair_validity
+
+    valid = pair_validity(mask, upper_pairs(4), torch.float64)  # what the planner passes, once per plan
+    assert valid.tolist() == [[1.0, 1.0, 0.0, 1.0, 0.0, 0.0]]  # pairs 01 02 03 12 13 23
+    for pairs, pair_valid in ((None, None), (upper_pairs(4), None), (upper_pairs(4), valid)):
+        fx, fy = mutual_social_force(px, py, vx, vy, mask, P, pairs, pair_valid)
         assert fx.shape == fy.shape == (1, 4)
         assert close(torch.stack((fx[0, :2], fy[0, :2]), -1), [-0.36882, -0.45638, 0.36882, 0.45638])
         assert abs(fx[0, 2].item()) < 1e-9 and abs(fy[0, 2].item()) < 1e-9

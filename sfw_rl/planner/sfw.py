@@ -25,6 +25,7 @@ from sfw_rl.sim.sfm import (
     goal_force_xy,
     mutual_social_force,
     obstacle_force_xy,
+    pair_validity,
     robot_on_people_xy,
     upper_pairs,
     wrap_angle,
@@ -209,8 +210,8 @@ class SFWPlanner:
         return cost, clearance
 
     def people_step(self, px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, gx: Tensor, gy: Tensor, mask: Tensor,
-                    rfx: Tensor, rfy: Tensor, pairs: tuple[Tensor, Tensor, Tensor], moving: Tensor | None = None
-                    ) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+                    rfx: Tensor, rfy: Tensor, pairs: tuple[Tensor, Tensor, Tensor], moving: Tensor | None = None,
+                    pair_valid: Tensor | None = None) -> tuple[Tensor, Tensor, Tensor, Tensor]:
         """Advance predicted people (per axis, [...,P]) one rollout step under the SFM: naive goal (gx, gy),
         the other perceived people (each pair once) and the force (rfx, rfy) of the robot as an agent,
         all from the state at the start of the step. ``pairs``: :func:`upper_pairs` of P (an argument, so a
@@ -218,7 +219,7 @@ class SFWPlanner:
         (``moving`` False: static, or waiting out a start delay), keep zero velocity and stay in place."""
         p, v0 = self.people_sfm, float(self.cfg.people_velocity)
         fx, fy = goal_force_xy(px, py, vx, vy, gx, gy, v0, p)
-        mx, my = mutual_social_force(px, py, vx, vy, mask, p, pairs)
+        mx, my = mutual_social_force(px, py, vx, vy, mask, p, pairs, pair_valid)
         vx = vx + (fx + mx + rfx) * self.dt
         vy = vy + (fy + my + rfy) * self.dt
         scale = (v0 / torch.sqrt(vx * vx + vy * vy).clamp(min=1e-12)).clamp(max=1.0)
@@ -243,7 +244,8 @@ class SFWPlanner:
                    px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, rfx: Tensor, rfy: Tensor, gx: Tensor,
                    gy: Tensor, mask: Tensor, moving: Tensor, radius: Tensor, ptx: Tensor, pty: Tensor,
                    pts_mask: Tensor, lcost: Tensor, lox: Tensor, loy: Tensor,
-                   pairs: tuple[Tensor, Tensor, Tensor], predict: bool, social: bool) -> tuple[Tensor, ...]:
+                   pairs: tuple[Tensor, Tensor, Tensor], pair_valid: Tensor, predict: bool, social: bool
+                   ) -> tuple[Tensor, ...]:
         """One rollout step of every candidate [B,K]: move the people (``predict``: per candidate, under
         the robot's force ``rf`` from the start of the step), ramp the velocity toward the sample under
         the acceleration limits, integrate the unicycle, then score the new state.
@@ -258,7 +260,7 @@ class SFWPlanner:
         rr = float(cfg.robot_radius)
         av, aw = float(cfg.max_trans_acc) * dt, float(cfg.max_rot_acc) * dt
         if predict:
-            px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy, pairs, moving)
+            px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy, pairs, moving, pair_valid)
         v = v + (vc - v).clamp(-av, av)
         w = w + (wc - w).clamp(-aw, aw)
         mid = th + 0.5 * w * dt  # midpoint unicycle, as the simulator integrates
@@ -331,6 +333,7 @@ class SFWPlanner:
         pts_mask = inp.laser_mask.unsqueeze(1)
         lcost, lox, loy = self.laser_costmap(inp)
         pairs = self._pairs(px.shape[-1])
+        pair_valid = pair_validity(mask, pairs, dt_)  # once per plan, not per step and candidate
         # the robot's force on the people at the start (every candidate starts from the same state)
         x0, y0, th0, v0 = x[:, :1], y[:, :1], th[:, :1], v[:, :1]
         rfx, rfy, _, _ = self.robot_people_forces(x0, y0, v0 * torch.cos(th0), v0 * torch.sin(th0), px, py, vx, vy,
@@ -338,7 +341,7 @@ class SFWPlanner:
         if exact:  # per-candidate people from the start: one layout, so one compiled graph for every step
             px, py, vx, vy, rfx, rfy = (t.expand(b, k, t.shape[-1]).contiguous() for t in (px, py, vx, vy, rfx, rfy))
         else:  # cheap: one prediction per row, the robot keeping its current velocity
-            seq = self._cheap_prediction(inp, px, py, vx, vy, gx, gy, mask, moving, rfx, rfy, pairs)
+            seq = self._cheap_prediction(inp, px, py, vx, vy, gx, gy, mask, moving, rfx, rfy, pairs, pair_valid)
             rf0 = rfx, rfy
         valid = torch.ones(shape, dtype=torch.bool, device=dev)
         cost_sum = torch.zeros(shape, device=dev, dtype=dt_)
@@ -350,7 +353,7 @@ class SFWPlanner:
                 rfx, rfy = rf0
             x, y, th, v, w, px, py, vx, vy, rfx, rfy, cost, ok, work = self._step(
                 x, y, th, v, w, vc, wc, px, py, vx, vy, rfx, rfy, gx, gy, mask, moving, radius, ptx, pty,
-                pts_mask, lcost, lox, loy, pairs, exact, social)
+                pts_mask, lcost, lox, loy, pairs, pair_valid, exact, social)
             valid = valid & ok
             cost_sum = cost_sum + torch.where(ok, cost, torch.zeros_like(cost))
             work_sum = work_sum + work
@@ -371,7 +374,7 @@ class SFWPlanner:
 
     def _cheap_prediction(self, inp: PlannerInput, px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, gx: Tensor,
                           gy: Tensor, mask: Tensor, moving: Tensor, rfx: Tensor, rfy: Tensor,
-                          pairs: tuple[Tensor, Tensor, Tensor]) -> list[tuple[Tensor, ...]]:
+                          pairs: tuple[Tensor, Tensor, Tensor], pair_valid: Tensor) -> list[tuple[Tensor, ...]]:
         """People states (px, py, vx, vy) [B,1,P] after each step, predicted once per row against a robot
         that keeps its current (v, w): shared by all candidates, so the SFM runs per row, not per candidate.
         ``rf`` is the robot's force on the people at the start."""
@@ -380,16 +383,16 @@ class SFWPlanner:
         seq = []
         for _ in range(self.steps):
             x, y, th, px, py, vx, vy, rfx, rfy = self._cheap(x, y, th, v, w, px, py, vx, vy, gx, gy, mask, moving,
-                                                             rfx, rfy, pairs)
+                                                             rfx, rfy, pairs, pair_valid)
             seq.append((px, py, vx, vy))
         return seq
 
     def _cheap_step_impl(self, x: Tensor, y: Tensor, th: Tensor, v: Tensor, w: Tensor, px: Tensor, py: Tensor,
                          vx: Tensor, vy: Tensor, gx: Tensor, gy: Tensor, mask: Tensor, moving: Tensor, rfx: Tensor,
-                         rfy: Tensor, pairs: tuple[Tensor, Tensor, Tensor]) -> tuple[Tensor, ...]:
+                         rfy: Tensor, pairs: tuple[Tensor, Tensor, Tensor], pair_valid: Tensor) -> tuple[Tensor, ...]:
         """One step of the cheap prediction: people under the robot's force, then the robot at constant
         (v, w), then the robot's force on the people at the new state."""
-        px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy, pairs, moving)
+        px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy, pairs, moving, pair_valid)
         mid = th + 0.5 * w * self.dt
         x, y = x + v * torch.cos(mid) * self.dt, y + v * torch.sin(mid) * self.dt
         th = wrap_angle(th + w * self.dt)

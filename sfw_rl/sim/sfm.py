@@ -137,11 +137,14 @@ def upper_pairs(n: int, device: torch.device | str = "cpu") -> tuple[Tensor, Ten
 
 
 def mutual_social_force(px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, mask: Tensor, p: SFMParams,
-                        pairs: tuple[Tensor, Tensor, Tensor] | None = None) -> tuple[Tensor, Tensor]:
+                        pairs: tuple[Tensor, Tensor, Tensor] | None = None, pair_valid: Tensor | None = None
+                        ) -> tuple[Tensor, Tensor]:
     """Sum of the social forces (fx, fy) [...,N] on each agent from the other valid agents (``mask``).
 
     Each unordered pair is evaluated once (the force is antisymmetric, see :func:`social_geometry`):
-    N(N-1)/2 evaluations instead of N^2, accumulated with one small matmul.
+    N(N-1)/2 evaluations instead of N^2, accumulated with one small matmul. ``pair_valid`` [..., N(N-1)/2]
+    (0/1 floats, :func:`pair_validity`) replaces the per-pair gather of ``mask`` where the caller steps the
+    same people many times: compiled for a CPU, gathering bools costs an element-by-element conversion.
     """
     n = px.shape[-1]
     if n < 2:
@@ -153,11 +156,18 @@ def mutual_social_force(px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, mask: Te
     geometry = social_geometry(pick(px, j) - pick(px, i), pick(py, j) - pick(py, i),
                                pick(vx, i) - pick(vx, j), pick(vy, i) - pick(vy, j), p)
     fx, fy = social_force_from_geometry(geometry, p, p.epsilon)
-    both = pick(mask, i) & pick(mask, j)
+    both = pick(mask, i) & pick(mask, j) if pair_valid is None else pair_valid > 0
     zero = torch.zeros_like(fx)
     fx, fy = torch.where(both, fx, zero), torch.where(both, fy, zero)
     inc = incidence if incidence.dtype == px.dtype else incidence.to(px.dtype)
     return fx @ inc, fy @ inc
+
+
+def pair_validity(mask: Tensor, pairs: tuple[Tensor, Tensor, Tensor], dtype: torch.dtype) -> Tensor:
+    """Whether both agents of each pair of :func:`upper_pairs` are valid, [..., N(N-1)/2], as 0/1 ``dtype``
+    (``mutual_social_force``'s ``pair_valid``)."""
+    i, j, _ = pairs
+    return (torch.index_select(mask, -1, i) & torch.index_select(mask, -1, j)).to(dtype)
 
 
 def obstacle_force_xy(x: Tensor, y: Tensor, radius: Tensor | float, ptx: Tensor, pty: Tensor,
