@@ -80,8 +80,8 @@ def _relu_backward_shape(grad: torch.Tensor, out: torch.Tensor) -> torch.Tensor:
 
 
 class ReLUOutputGrad(torch.autograd.Function):
-    """ReLU that keeps its float32 output for the backward instead of letting a compiled graph keep a
-    boolean mask. Where only input gradients flow (the actor loss's pass through frozen critic weights)
+    """ReLU that keeps its (floating-point) output for the backward instead of letting a compiled graph keep
+    a boolean mask. Where only input gradients flow (the actor loss's pass through frozen critic weights)
     inductor otherwise saves ``out <= 0`` as bools, and its AVX2 CPU kernels convert float masks to and
     from bools element by element: 1.9 ms per [2, 256, 256] mask stored, against 0.06 ms for the eager
     backward (AMD EPYC Zen 2, one thread), which made the compiled update slower than eager at batch 256.
