@@ -156,7 +156,9 @@ def mutual_social_force(px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, mask: Te
     geometry = social_geometry(pick(px, j) - pick(px, i), pick(py, j) - pick(py, i),
                                pick(vx, i) - pick(vx, j), pick(vy, i) - pick(vy, j), p)
     fx, fy = social_force_from_geometry(geometry, p, p.epsilon)
-    both = pick(mask, i) & pick(mask, j) if pair_valid is None else pair_valid > 0
+    if pair_valid is None:
+        pair_valid = pair_validity(mask, (i, j, incidence), fx.dtype)
+    both = pair_valid > 0
     zero = torch.zeros_like(fx)
     fx, fy = torch.where(both, fx, zero), torch.where(both, fy, zero)
     inc = incidence if incidence.dtype == px.dtype else incidence.to(px.dtype)
