@@ -12,7 +12,8 @@ from omegaconf import OmegaConf
 from sfw_rl.config import register
 from sfw_rl.sim import lidar
 from sfw_rl.sim.config import SimConfig
-from sfw_rl.sim.geometry import crosses_segments
+from sfw_rl.sim.geometry import crosses_segments, ray_circles, ray_segments
+from sfw_rl.sim.maps import build_world_tensors
 from sfw_rl.sim.simulator import Simulator
 from sfw_rl.sim.world import load_world, parse_world
 from tests.conftest import room_world
@@ -42,6 +43,46 @@ def test_lidar_sectors_min_pool():
     ranges = torch.arange(360.0).view(1, 360)
     s = lidar.sectors(ranges, 36)
     assert s.shape == (1, 36) and s[0, 0] == 0 and s[0, 1] == 10
+
+
+def _cast_against_everything(pose, segments, circles, ppos, prad, pmask, angles, max_range):
+    """The scan without culling: every beam against every wall, pillar and person."""
+    a = pose[:, 2:3] + angles
+    d = torch.stack((torch.cos(a), torch.sin(a)), dim=-1)
+    o = pose[:, :2]
+    r = ray_segments(o, d, segments, max_range)
+    if circles.shape[0]:
+        r = torch.minimum(r, ray_circles(o, d, circles, None, max_range))
+    ped = torch.cat((ppos, prad.unsqueeze(-1)), dim=-1)
+    return torch.minimum(r, ray_circles(o, d, ped, pmask, max_range))
+
+
+@pytest.mark.parametrize("world", ["paper_train", "paper_test", "default"])
+def test_scan_cast_only_against_what_is_in_reach_reads_the_same_ranges(world):
+    """The culled scan (each row casts against the walls and circles within its reach) equals casting
+    against everything bit for bit, at poses across the map, with people in, at and beyond the reach."""
+    wt = build_world_tensors(load_world(world))
+    g = torch.Generator().manual_seed(7)
+    ends = wt.segments.view(-1, 2)
+    lo, hi = ends.amin(0) - 1.0, ends.amax(0) + 1.0
+    angles = lidar.beam_angles(360)
+    for b in (1, 16, 200):
+        pose = torch.cat((lo + (hi - lo) * torch.rand(b, 2, generator=g),
+                          2 * math.pi * torch.rand(b, 1, generator=g) - math.pi), -1)
+        # people at 0-4.5 m from the robot in every direction: inside, across and beyond the 3 m reach
+        bearing = 2 * math.pi * torch.rand(b, 8, generator=g)
+        dist = 4.5 * torch.rand(b, 8, generator=g)
+        ppos = pose[:, None, :2] + dist.unsqueeze(-1) * torch.stack((bearing.cos(), bearing.sin()), -1)
+        prad = 0.2 + 0.2 * torch.rand(b, 8, generator=g)
+        pmask = torch.rand(b, 8, generator=g) < 0.75
+        args = (pose, wt.segments, wt.circles, ppos, prad, pmask, angles, 3.0)
+        culled, full = lidar.scan(*args), _cast_against_everything(*args)
+        assert torch.equal(culled, full)
+        assert (full < 3.0).any() and (full == 3.0).any()  # hits and misses both exercised
+    walls = lidar.segments_in_reach(pose[:, :2], wt.segments, 3.05)
+    assert walls.dim() == 2 or walls.shape[1] < wt.segments.shape[0]  # culling did cut, where it applies
+    assert lidar.circles_in_reach(torch.tensor([[100.0, 100.0]]), wt.circles, None, 3.05) is None \
+        or wt.circles.shape[0] == 0
 
 
 def _run(sim, steps, cmd):
@@ -137,6 +178,27 @@ def test_robot_driven_into_person_is_flagged():
     st = _run(sim, 100, torch.tensor([[0.6, 0.0]]))
     assert st.collided_person.item() and not st.collided_wall.item()
     assert st.pose[0, 0] < 4.0 - 0.7
+
+
+def test_global_paths_are_shared_by_planners_of_the_same_grid_only(monkeypatch):
+    """A fresh simulator of the same world reuses the A* paths another one planned (an evaluation builds
+    fresh envs every time); a different grid (here a larger robot radius) plans its own."""
+    from sfw_rl.sim import path as path_mod
+
+    searches = []
+    astar = path_mod.GridPlanner._astar
+    monkeypatch.setattr(path_mod, "_PATHS", type(path_mod._PATHS)())
+    monkeypatch.setattr(path_mod.GridPlanner, "_astar",
+                        lambda self, *a, **k: searches.append(1) or astar(self, *a, **k))
+    wt = build_world_tensors(load_world("default"))
+    start, goal = np.array([1.0, 1.2]), np.array([11.0, 1.2])  # the crossing scenario's
+    first = path_mod.GridPlanner(wt, 0.4).plan(start, goal)
+    again = path_mod.GridPlanner(wt, 0.4).plan(start, goal)
+    assert len(searches) == 1 and np.array_equal(first, again)
+    wider = path_mod.GridPlanner(wt, 0.6)
+    assert wider.grid_key != path_mod.GridPlanner(wt, 0.4).grid_key
+    wider.plan(start, goal)
+    assert len(searches) == 2
 
 
 def test_global_path_avoids_walls_and_reaches_goal_on_default_world():

@@ -27,12 +27,17 @@ def nearest_on_segments(points: Tensor, segments: Tensor) -> Tensor:
     return a + t.unsqueeze(-1) * ab
 
 
+def segment_distances(points: Tensor, segments: Tensor) -> Tensor:
+    """Distance from points [...,2] to each of the segments [S,4] -> [...,S]."""
+    near = nearest_on_segments(points, segments)
+    return torch.linalg.vector_norm(points.unsqueeze(-2) - near, dim=-1)
+
+
 def distance_to_segments(points: Tensor, segments: Tensor) -> Tensor:
     """Distance from points [...,2] to the nearest of the segments [S,4] -> [...] (inf if none)."""
     if segments.shape[0] == 0:
         return torch.full(points.shape[:-1], float("inf"), dtype=points.dtype, device=points.device)
-    near = nearest_on_segments(points, segments)
-    return torch.linalg.vector_norm(points.unsqueeze(-2) - near, dim=-1).amin(-1)
+    return segment_distances(points, segments).amin(-1)
 
 
 def nearest_on_circles(points: Tensor, circles: Tensor) -> Tensor:

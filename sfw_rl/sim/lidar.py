@@ -8,12 +8,56 @@ import math
 import torch
 from torch import Tensor
 
-from .geometry import ray_circles, ray_segments
+from .geometry import ray_circles, ray_segments, segment_distances
 
 
 def beam_angles(beams: int, device: torch.device | str = "cpu", dtype: torch.dtype = torch.float32) -> Tensor:
     """Beam angles in the robot frame, [-pi, pi), one every 360/beams degrees."""
     return -math.pi + torch.arange(beams, device=device, dtype=dtype) * (2 * math.pi / beams)
+
+
+# how far beyond max_range a wall may lie and still be cast against: float32 rounding of a distance of a
+# few metres is ~1e-6 m, so 5 cm keeps every wall a beam can hit
+REACH_MARGIN = 0.05
+
+
+def segments_in_reach(origin: Tensor, segments: Tensor, reach: float) -> Tensor:
+    """The walls a beam from ``origin`` [B,2] can hit within ``reach``: [B,K,4] per row, K the largest count
+    of segments within ``reach`` of any row (rows with fewer get their nearest others, which no beam
+    reaches, so the ranges are those of casting against all of them), or ``segments`` [S,4] itself when
+    culling would keep more than half of them.
+
+    Why: a world holds tens of wall segments and a 3 m LiDAR sees a few, so casting every beam against
+    every segment ([B,R,S] for 360 beams) was most of a scan's cost."""
+    s = segments.shape[0]
+    if s < 8:
+        return segments
+    dist = segment_distances(origin, segments)  # [B,S]
+    k = int((dist <= reach).sum(-1).amax()) if dist.numel() else 0
+    if 2 * k > s:
+        return segments
+    idx = dist.topk(max(k, 1), dim=-1, largest=False, sorted=False).indices  # [B,K]
+    return segments[idx]
+
+
+def circles_in_reach(origin: Tensor, circles: Tensor, mask: Tensor | None, reach: float
+                     ) -> tuple[Tensor, Tensor | None] | None:
+    """The circles [K,3] (shared) or [B,K,3] (per row, valid where ``mask`` [B,K]) a beam from ``origin``
+    [B,2] can hit within ``reach``: ``None`` when no row has one, else (circles [B,k,3], mask [B,k]) with k
+    the largest count of any row (padding slots masked out), or the inputs themselves when every circle is
+    in some row's reach. Same ranges as casting against all of them, at a fraction of the [B,R,K] work:
+    most pedestrians and pillars are beyond a 3 m LiDAR's reach."""
+    per_row = circles if circles.dim() == 3 else circles.expand(origin.shape[0], *circles.shape)
+    gap = torch.linalg.vector_norm(per_row[..., :2] - origin.unsqueeze(-2), dim=-1) - per_row[..., 2]
+    near = gap <= reach if mask is None else (gap <= reach) & mask
+    k = int(near.sum(-1).amax()) if near.numel() else 0
+    if k == 0:
+        return None
+    if k == circles.shape[-2]:
+        return circles, mask
+    idx = torch.where(near, gap, torch.full_like(gap, float("inf"))).topk(k, dim=-1, largest=False,
+                                                                          sorted=False).indices
+    return per_row.gather(-2, idx.unsqueeze(-1).expand(*idx.shape, 3)), near.gather(-1, idx)
 
 
 def scan(
@@ -28,16 +72,19 @@ def scan(
     noise_std: float = 0.0,
     generator: torch.Generator | None = None,
 ) -> Tensor:
-    """Ranges [B,R] from robot poses [B,3]; a beam that hits nothing reads ``max_range``."""
+    """Ranges [B,R] from robot poses [B,3]; a beam that hits nothing reads ``max_range``. Each row casts
+    only against the walls and circles within its reach (:func:`segments_in_reach`,
+    :func:`circles_in_reach`): the same ranges, bit for bit, as casting against all of them."""
     world_angle = pose[:, 2:3] + angles  # [B,R]
     direction = torch.stack((torch.cos(world_angle), torch.sin(world_angle)), dim=-1)
     origin = pose[:, :2]
-    r = ray_segments(origin, direction, segments, max_range)
-    if circles.shape[0]:
-        r = torch.minimum(r, ray_circles(origin, direction, circles, None, max_range))
-    if people_pos.shape[1]:
-        ped = torch.cat((people_pos, people_radius.unsqueeze(-1)), dim=-1)
-        r = torch.minimum(r, ray_circles(origin, direction, ped, people_mask, max_range))
+    reach = max_range + REACH_MARGIN
+    r = ray_segments(origin, direction, segments_in_reach(origin, segments, reach), max_range)
+    ped = torch.cat((people_pos, people_radius.unsqueeze(-1)), dim=-1)
+    for round_things, mask in ((circles, None), (ped, people_mask)):
+        near = circles_in_reach(origin, round_things, mask, reach) if round_things.shape[-2] else None
+        if near is not None:
+            r = torch.minimum(r, ray_circles(origin, direction, near[0], near[1], max_range))
     if noise_std > 0:
         noise = torch.randn(r.shape, generator=generator, device=r.device, dtype=r.dtype) * noise_std
         hit = r < max_range

@@ -2,13 +2,17 @@
 pure-pursuit lookahead that picks the local waypoint.
 
 A* runs once per episode at reset (as Nav2's planner server does), on the host, with a cache keyed by
-start and goal cell, so repeated scenarios cost nothing. The lookahead runs every cycle and is batched.
+the grid's contents and the start and goal cells, shared by every planner of the process: repeated
+scenarios cost nothing, also across the fresh envs that each held-out evaluation builds. The lookahead
+runs every cycle and is batched.
 """
 
 from __future__ import annotations
 
+import hashlib
 import heapq
 import math
+from collections import OrderedDict
 
 import numpy as np
 import torch
@@ -19,6 +23,12 @@ from .maps import WorldTensors
 _SQRT2 = math.sqrt(2.0)
 _MOVES = [(-1, -1, _SQRT2), (-1, 0, 1.0), (-1, 1, _SQRT2), (0, -1, 1.0), (0, 1, 1.0), (1, -1, _SQRT2),
           (1, 0, 1.0), (1, 1, _SQRT2)]
+
+
+# A* cell paths by (grid key, start cell, goal cell); least recently used dropped beyond the bound (~5 KB an
+# entry): training resets jitter their starts, so most of their entries are never asked for again
+_PATHS: OrderedDict[tuple, np.ndarray] = OrderedDict()
+_PATHS_MAX = 8192
 
 
 class PathError(RuntimeError):
@@ -43,7 +53,11 @@ class GridPlanner:
         penalty = clearance_weight * np.exp(-clearance_scale * np.maximum(self.clear - robot_radius, 0.0))
         self.cell_cost = 1.0 + penalty
         self.clearance_weight, self.clearance_scale = clearance_weight, clearance_scale
-        self._cache: dict[tuple[int, int, int, int], np.ndarray] = {}
+        # what a cached path depends on: which cells are free and what each costs (same map, radius and
+        # clearance cost: same key, whichever planner built it)
+        digest = hashlib.sha1(np.ascontiguousarray(self.free).tobytes())
+        digest.update(np.ascontiguousarray(self.cell_cost).tobytes())
+        self.grid_key = (self.free.shape, digest.hexdigest())
 
     def cell(self, xy) -> tuple[int, int]:
         return (int((xy[1] - self.origin[1]) // self.res), int((xy[0] - self.origin[0]) // self.res))
@@ -67,10 +81,14 @@ class GridPlanner:
     def plan(self, start, goal) -> np.ndarray:
         """Poses [N,2] from ``start`` to ``goal`` (both included exactly); raises :class:`PathError`."""
         s, g = self.cell(start), self.cell(goal)
-        key = (*s, *g)
-        if key not in self._cache:
-            self._cache[key] = self._astar(s, g, start, goal)
-        cells = self._cache[key]
+        key = (self.grid_key, s, g)
+        cells = _PATHS.get(key)
+        if cells is None:
+            cells = _PATHS[key] = self._astar(s, g, start, goal)
+            if len(_PATHS) > _PATHS_MAX:
+                _PATHS.popitem(last=False)
+        else:
+            _PATHS.move_to_end(key)
         pts = np.array([self.centre(tuple(rc)) for rc in cells], dtype=np.float64)
         pts[0], pts[-1] = start[:2], goal[:2]
         return pts
