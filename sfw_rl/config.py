@@ -36,6 +36,10 @@ class TrainingEvalConfig:
     # evaluate the untrained policy too (frame 0 of the learning curve): with ranges centred on good
     # weights it tells how much of the final score the starting point already had
     at_start: bool = True
+    # torch threads while it runs; 0 = the training process's own (learner_threads). The collector workers
+    # wait during an evaluation, so on a quiet machine it may use every core: 2 threads take ~25% less wall
+    # time on 2 cores, same metrics (README "Benchmarks"); on shared cores extra threads can stall
+    threads: int = 0
 
 
 @dataclass
@@ -188,6 +192,9 @@ def validate_train(cfg: TrainConfig) -> None:
         raise ValueError(f"checkpoint_every_frames: must be > 0, got {cfg.checkpoint_every_frames}")
     if cfg.evaluation.runs < 1:
         raise ValueError(f"evaluation.runs: must be >= 1, got {cfg.evaluation.runs}")
+    if cfg.evaluation.threads < 0:
+        raise ValueError(f"evaluation.threads: must be >= 0 (0: the training process's threads), got "
+                         f"{cfg.evaluation.threads}")
     for name in ("best_metric", "best_tie_break"):
         key = getattr(cfg, name)
         if key and key not in EVAL_KEYS:  # a typo would silently never write best.pt

@@ -11,6 +11,7 @@ scenarios every ``evaluation.every_frames`` frames (keeping ``best.pt`` by that 
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import multiprocessing as mp
@@ -98,6 +99,18 @@ def learner_threads(cfg: TrainConfig) -> int:
     """Torch threads of the training process (learner, evaluations): ``learner_threads``, else ``threads``;
     0 = torch's default."""
     return cfg.learner_threads or cfg.threads
+
+
+@contextlib.contextmanager
+def torch_threads(n: int):
+    """Run the block with ``n`` torch intra-op threads (0: leave them as they are), then restore them."""
+    before = torch.get_num_threads()
+    if n > 0:
+        torch.set_num_threads(n)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
 
 
 def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int):
@@ -240,7 +253,8 @@ class Trainer:
         batches, metrics = [], []
         for parts, scenarios in self.eval_sets:
             env = SFWEnv(parts, device=self.cfg.device, trace=True, trace_candidates=recording)
-            with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+            with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad(), \
+                    torch_threads(self.cfg.evaluation.threads):
                 batch, m = evaluate_episodes(env, policy, scenarios, self.cfg.evaluation.max_agent_steps or None,
                                              progress=f"{prefix} at {self.frames} frames",
                                              progress_bar=self.cfg.logger.progress)

@@ -149,3 +149,43 @@ def test_learner_threads_hold_beside_multi_collectors(tmp_path, kind):
         assert torch.get_num_threads() == 2
     finally:
         torch.set_num_threads(previous)
+
+
+def test_evaluation_threads_apply_to_the_evaluation_only_and_change_no_metric(tmp_path):
+    """``evaluation.threads`` is the torch thread count while a held-out evaluation runs (its env, planner
+    and policy), the learner's own count before and after, and the metrics are those of one thread."""
+    import torch
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from sfw_rl.config import register
+    from sfw_rl.envs import rollout
+    from sfw_rl.train import Trainer
+
+    register()
+    previous = torch.get_num_threads()
+    results = {}
+    try:
+        for threads in (1, 2):
+            with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
+                cfg = OmegaConf.to_object(compose("train", overrides=[
+                    "+experiment=smoke", "learner_threads=1", f"evaluation.threads={threads}",
+                    "evaluation.max_agent_steps=90", "logger=none"]))
+            trainer = Trainer(cfg, tmp_path / f"run{threads}")
+            seen = []
+            run_episodes = rollout.run_episodes
+
+            def spy(*args, seen=seen, run_episodes=run_episodes, **kwargs):
+                seen.append(torch.get_num_threads())
+                return run_episodes(*args, **kwargs)
+
+            rollout.run_episodes = spy
+            try:
+                results[threads] = trainer.evaluate()
+            finally:
+                rollout.run_episodes = run_episodes
+            assert seen == [threads] and torch.get_num_threads() == 1
+        assert results[1]["eval/success"] > 0  # the episodes ran to their goals, so every metric is a number
+        assert json.dumps(results[1]) == json.dumps(results[2])
+    finally:
+        torch.set_num_threads(previous)

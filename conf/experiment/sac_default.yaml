@@ -18,5 +18,5 @@ agent:
   random_prob: 0.3
   random_decay_frames: 20000
 collector: {kind: multi_async, frames_per_batch: 256, total_frames: 80000}  # learner and collectors overlap
-evaluation: {every_frames: 20000}
+evaluation: {every_frames: 20000, threads: 2}  # the workers wait during an evaluation: it gets both cores
 checkpoint_every_frames: 10000

@@ -51,17 +51,20 @@ def nearest_on_circles(points: Tensor, circles: Tensor) -> Tensor:
 def ray_segments(origin: Tensor, direction: Tensor, segments: Tensor, max_range: float) -> Tensor:
     """Range along rays to the first segment hit, ``max_range`` (or more) when none.
 
-    origin [...,2] broadcast against direction [...,R,2] (unit vectors); segments [S,4] -> [...,R].
+    origin [...,2] broadcast against direction [...,R,2] (unit vectors); segments [S,4] shared by every
+    ray, or [...,S,4] per row (each row's own, e.g. :func:`sfw_rl.sim.lidar.segments_in_reach`) -> [...,R].
     """
-    if segments.shape[0] == 0:
+    if segments.shape[-2] == 0:
         return torch.full(direction.shape[:-1], max_range, dtype=direction.dtype, device=direction.device)
     o = origin.unsqueeze(-2).unsqueeze(-2)  # [...,1,1,2]
     d = direction.unsqueeze(-2)  # [...,R,1,2]
-    a = segments[:, :2]
-    e = segments[:, 2:] - a  # [S,2]
-    denom = d[..., 0] * e[:, 1] - d[..., 1] * e[:, 0]  # cross(d, e) [...,R,S]
+    a = segments[..., :2]
+    e = segments[..., 2:] - a  # [S,2] or [...,S,2]
+    if segments.dim() > 2:  # per row: [...,1,S,2], broadcast over the rays
+        a, e = a.unsqueeze(-3), e.unsqueeze(-3)
+    denom = d[..., 0] * e[..., 1] - d[..., 1] * e[..., 0]  # cross(d, e) [...,R,S]
     ao = a - o  # [...,1,S,2]
-    t = (ao[..., 0] * e[:, 1] - ao[..., 1] * e[:, 0]) / denom  # distance along the ray
+    t = (ao[..., 0] * e[..., 1] - ao[..., 1] * e[..., 0]) / denom  # distance along the ray
     u = (ao[..., 0] * d[..., 1] - ao[..., 1] * d[..., 0]) / denom  # position along the segment
     hit = (denom.abs() > 1e-12) & (t >= 0) & (u >= 0) & (u <= 1)
     t = torch.where(hit, t, torch.full_like(t, max_range))
