@@ -66,21 +66,29 @@ def test_scan_cast_only_against_what_is_in_reach_reads_the_same_ranges(world):
     ends = wt.segments.view(-1, 2)
     lo, hi = ends.amin(0) - 1.0, ends.amax(0) + 1.0
     angles = lidar.beam_angles(360)
-    for b in (1, 16, 200):
+    cut = 0
+    for b, crowded in ((1, True), (16, True), (200, True), (16, False), (200, False)):
         pose = torch.cat((lo + (hi - lo) * torch.rand(b, 2, generator=g),
                           2 * math.pi * torch.rand(b, 1, generator=g) - math.pi), -1)
-        # people at 0-4.5 m from the robot in every direction: inside, across and beyond the 3 m reach
+        # people in every direction, inside, across and beyond the 3 m reach: all 8 at 0-4.5 m (crowded:
+        # every slot cast), or 3 at 0-3.5 m and 5 at 3.5-8 m (the far ones left out)
         bearing = 2 * math.pi * torch.rand(b, 8, generator=g)
-        dist = 4.5 * torch.rand(b, 8, generator=g)
+        dist = 4.5 * torch.rand(b, 8, generator=g) if crowded else \
+            torch.cat((3.5 * torch.rand(b, 3, generator=g), 3.5 + 4.5 * torch.rand(b, 5, generator=g)), -1)
         ppos = pose[:, None, :2] + dist.unsqueeze(-1) * torch.stack((bearing.cos(), bearing.sin()), -1)
         prad = 0.2 + 0.2 * torch.rand(b, 8, generator=g)
         pmask = torch.rand(b, 8, generator=g) < 0.75
         args = (pose, wt.segments, wt.circles, ppos, prad, pmask, angles, 3.0)
         culled, full = lidar.scan(*args), _cast_against_everything(*args)
         assert torch.equal(culled, full)
+        people = lidar.circles_in_reach(pose[:, :2], torch.cat((ppos, prad.unsqueeze(-1)), -1), pmask, 3.05)
+        cut += people is None or people[0].shape[1] < 8
         assert (full < 3.0).any() and (full == 3.0).any()  # hits and misses both exercised
+    assert cut >= 2  # the people were cut to those in reach at least in the sparse cases
     walls = lidar.segments_in_reach(pose[:, :2], wt.segments, 3.05)
     assert walls.dim() == 2 or walls.shape[1] < wt.segments.shape[0]  # culling did cut, where it applies
+    if world == "paper_train":  # 28 walls: the one world here big enough for the walls to be cut
+        assert walls.dim() == 3
     assert lidar.circles_in_reach(torch.tensor([[100.0, 100.0]]), wt.circles, None, 3.05) is None \
         or wt.circles.shape[0] == 0
 

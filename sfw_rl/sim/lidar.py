@@ -30,7 +30,7 @@ def segments_in_reach(origin: Tensor, segments: Tensor, reach: float) -> Tensor:
     Why: a world holds tens of wall segments and a 3 m LiDAR sees a few, so casting every beam against
     every segment ([B,R,S] for 360 beams) was most of a scan's cost."""
     s = segments.shape[0]
-    if s < 8:
+    if s < 16:  # a small world: the distance test alone would cost about what it saves
         return segments
     dist = segment_distances(origin, segments)  # [B,S]
     k = int((dist <= reach).sum(-1).amax()) if dist.numel() else 0
@@ -44,8 +44,8 @@ def circles_in_reach(origin: Tensor, circles: Tensor, mask: Tensor | None, reach
                      ) -> tuple[Tensor, Tensor | None] | None:
     """The circles [K,3] (shared) or [B,K,3] (per row, valid where ``mask`` [B,K]) a beam from ``origin``
     [B,2] can hit within ``reach``: ``None`` when no row has one, else (circles [B,k,3], mask [B,k]) with k
-    the largest count of any row (padding slots masked out), or the inputs themselves when every circle is
-    in some row's reach. Same ranges as casting against all of them, at a fraction of the [B,R,K] work:
+    the largest count of any row (padding slots masked out), or the inputs themselves when k is more than
+    half of them. Same ranges as casting against all of them, at a fraction of the [B,R,K] work:
     most pedestrians and pillars are beyond a 3 m LiDAR's reach."""
     per_row = circles if circles.dim() == 3 else circles.expand(origin.shape[0], *circles.shape)
     gap = torch.linalg.vector_norm(per_row[..., :2] - origin.unsqueeze(-2), dim=-1) - per_row[..., 2]
@@ -53,7 +53,7 @@ def circles_in_reach(origin: Tensor, circles: Tensor, mask: Tensor | None, reach
     k = int(near.sum(-1).amax()) if near.numel() else 0
     if k == 0:
         return None
-    if k == circles.shape[-2]:
+    if 2 * k > circles.shape[-2]:  # the gather would cost more than the beams it saves
         return circles, mask
     idx = torch.where(near, gap, torch.full_like(gap, float("inf"))).topk(k, dim=-1, largest=False,
                                                                           sorted=False).indices
