@@ -58,6 +58,7 @@ class GridPlanner:
         digest = hashlib.sha1(np.ascontiguousarray(self.free).tobytes())
         digest.update(np.ascontiguousarray(self.cell_cost).tobytes())
         self.grid_key = (self.free.shape, digest.hexdigest())
+        self._flat: tuple[list, list] | None = None  # free cells and costs as flat lists, built on first use
 
     def cell(self, xy) -> tuple[int, int]:
         return (int((xy[1] - self.origin[1]) // self.res), int((xy[0] - self.origin[0]) // self.res))
@@ -130,35 +131,48 @@ class GridPlanner:
                             "has no free cell nearby")
         h, w = self.free.shape
         gr, gc = fg
-        best = np.full((h, w), np.inf)
-        parent = -np.ones((h, w), dtype=np.int64)
-        best[fs] = 0.0
+        # flat Python lists, not numpy: the search reads one cell at a time, and a list index costs a fraction
+        # of a numpy scalar access (same doubles, same heap order, so the same path)
+        if free is self.free and cost is self.cell_cost:
+            if self._flat is None:
+                self._flat = (self.free.ravel().tolist(), self.cell_cost.ravel().tolist())
+            is_free, cell_cost = self._flat
+        else:
+            is_free, cell_cost = free.ravel().tolist(), cost.ravel().tolist()
+        best = [math.inf] * (h * w)
+        parent = [-1] * (h * w)
+        best[fs[0] * w + fs[1]] = 0.0
         heap = [(0.0, 0.0, fs[0], fs[1])]
+        pop, push, hypot = heapq.heappop, heapq.heappush, math.hypot
         while heap:
-            _, gcost, r, c = heapq.heappop(heap)
-            if (r, c) == fg:
+            _, gcost, r, c = pop(heap)
+            if r == gr and c == gc:
                 break
-            if gcost > best[r, c]:
+            here = r * w + c
+            if gcost > best[here]:
                 continue
             for dr, dc, step in _MOVES:
                 nr, nc = r + dr, c + dc
-                if 0 <= nr < h and 0 <= nc < w and free[nr, nc]:
-                    if dr and dc and not (free[r, nc] and free[nr, c]):
+                if 0 <= nr < h and 0 <= nc < w:
+                    there = nr * w + nc
+                    if not is_free[there]:
+                        continue
+                    if dr and dc and not (is_free[here + dc] and is_free[there - dc]):
                         continue  # no corner cutting
-                    ng = gcost + step * cost[nr, nc]
-                    if ng < best[nr, nc]:
-                        best[nr, nc] = ng
-                        parent[nr, nc] = r * w + c
-                        hdist = math.hypot(nr - gr, nc - gc)
-                        heapq.heappush(heap, (ng + hdist, ng, nr, nc))
-        if not np.isfinite(best[fg]):
+                    ng = gcost + step * cell_cost[there]
+                    if ng < best[there]:
+                        best[there] = ng
+                        parent[there] = here
+                        push(heap, (ng + hypot(nr - gr, nc - gc), ng, nr, nc))
+        goal_index = gr * w + gc
+        if not math.isfinite(best[goal_index]):
             raise PathError(f"global path: no collision-free path from {tuple(np.round(start[:2], 2))} "
                             f"to {tuple(np.round(goal[:2], 2))}")
         cells = [fg]
-        idx = parent[fg]
+        idx = parent[goal_index]
         while idx >= 0:
-            cells.append((int(idx // w), int(idx % w)))
-            idx = parent[cells[-1]]
+            cells.append((idx // w, idx % w))
+            idx = parent[idx]
         cells.reverse()
         return np.asarray(cells, dtype=np.int64)
 
