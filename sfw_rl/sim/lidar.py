@@ -24,8 +24,8 @@ REACH_MARGIN = 0.05
 def segments_in_reach(origin: Tensor, segments: Tensor, reach: float) -> Tensor:
     """The walls a beam from ``origin`` [B,2] can hit within ``reach``: [B,K,4] per row, K the largest count
     of segments within ``reach`` of any row (rows with fewer get their nearest others, which no beam
-    reaches, so the ranges are those of casting against all of them), or ``segments`` [S,4] itself when
-    culling would keep more than half of them.
+    reaches, so the ranges are those of casting against all of them; K = 0 when none is), or ``segments``
+    [S,4] itself in a small world (under 16) or when culling would keep more than half of them.
 
     Why: a world holds tens of wall segments and a 3 m LiDAR sees a few, so casting every beam against
     every segment ([B,R,S] for 360 beams) was most of a scan's cost."""
@@ -36,7 +36,7 @@ def segments_in_reach(origin: Tensor, segments: Tensor, reach: float) -> Tensor:
     k = int((dist <= reach).sum(-1).amax()) if dist.numel() else 0
     if 2 * k > s:
         return segments
-    idx = dist.topk(max(k, 1), dim=-1, largest=False, sorted=False).indices  # [B,K]
+    idx = dist.topk(k, dim=-1, largest=False, sorted=False).indices  # [B,K]
     return segments[idx]
 
 
@@ -82,7 +82,7 @@ def scan(
     r = ray_segments(origin, direction, segments_in_reach(origin, segments, reach), max_range)
     ped = torch.cat((people_pos, people_radius.unsqueeze(-1)), dim=-1)
     for round_things, mask in ((circles, None), (ped, people_mask)):
-        near = circles_in_reach(origin, round_things, mask, reach) if round_things.shape[-2] else None
+        near = circles_in_reach(origin, round_things, mask, reach)
         if near is not None:
             r = torch.minimum(r, ray_circles(origin, direction, near[0], near[1], max_range))
     if noise_std > 0:
