@@ -293,6 +293,33 @@ def test_compiled_planner_matches_eager(default_wt, prediction):
         assert torch.equal(a.valid, b.valid)
 
 
+@pytest.mark.integration
+def test_compiled_planner_compiles_per_config_not_per_world(default_wt):
+    """The compiled step bakes the planner config's floats in (``sfw_rl.compiling``) but takes the map's
+    placement as tensors: a second world reuses the graph, while a config with other constants gets a graph
+    of its own -- never the first one's constants (each compiled result matches its own eager planner)."""
+    from torch._dynamo.utils import counters
+
+    def check(cfg: PlannerConfig, wt, seed: int):
+        inp = random_inputs(wt, 16, 6, cfg, seed=seed, min_people=2, near_goal_fraction=0.0)
+        w = random_weights(16, seed=seed + 1)
+        a = SFWPlanner(cfg, wt).plan(inp, w)
+        b = SFWPlanner(replace(cfg, compile=True), wt).plan(inp, w)
+        assert torch.equal(a.chosen, b.chosen) and torch.equal(a.valid, b.valid)
+        assert torch.allclose(a.terms, b.terms, rtol=1e-4, atol=1e-4)
+        return inp, w, a
+
+    cfg = PlannerConfig()
+    check(cfg, default_wt, 41)
+    graphs = counters["stats"]["unique_graphs"]
+    check(cfg, build_world_tensors(load_world("paper_train")), 43)
+    assert counters["stats"]["unique_graphs"] == graphs  # the same graph in another world
+    slower = replace(cfg, max_trans_acc=0.3, people_velocity=0.6, robot_radius=0.35)
+    inp, w, a = check(slower, default_wt, 41)
+    assert counters["stats"]["unique_graphs"] > graphs  # other constants: a graph of their own
+    assert not torch.allclose(a.terms, SFWPlanner(cfg, default_wt).plan(inp, w).terms)
+
+
 # ---------------------------------------------------------------------- perception
 
 

@@ -28,6 +28,8 @@ from torch import nn
 from torchrl.data import Bounded
 from torchrl.modules import MLP, ProbabilisticActor, TanhNormal
 
+from sfw_rl.compiling import compile_fn
+
 from .config import AgentConfig
 
 LOG_2 = math.log(2.0)
@@ -287,7 +289,7 @@ class Learner:
             # the compiled step draws its noise from torch's global generator like the eager one (same
             # numbers, and a checkpointed RNG state resumes it exactly)
             torch._inductor.config.fallback_random = True
-            self._losses = torch.compile(sac.losses, fullgraph=True, dynamic=False,
+            self._losses = compile_fn(sac.losses, fullgraph=True, dynamic=False,
                                          mode="reduce-overhead" if cfg.cudagraphs else None)
 
     def step(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:

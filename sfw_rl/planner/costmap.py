@@ -22,6 +22,8 @@ import math
 import torch
 from torch import Tensor
 
+from sfw_rl.compiling import compile_fn
+
 _NONE = 130  # "free cell": above every squared offset that counts (k^2 = 121), _NONE + k^2 < 256
 
 
@@ -50,7 +52,7 @@ class LocalCostmap:
         # so uint8 loads go through a partial-vector copy per tap and ran 6x slower than float32 (2.5 vs
         # 0.4 ms for 16 rows, 152 vs 22 ms for 1024). Every value is an integer up to 251: exact in both.
         self.grid_dtype = torch.float32 if compile else torch.uint8
-        self._transform = torch.compile(self._transform_impl, dynamic=True) if compile else self._transform_impl
+        self._transform = compile_fn(self._transform_impl, dynamic=True) if compile else self._transform_impl
 
     def _transform_impl(self, base: Tensor) -> Tensor:
         """Squared cell distance [B, side, side] (``grid_dtype``) of each query cell to the nearest mark of

@@ -18,6 +18,7 @@ from dataclasses import dataclass, fields, replace
 import torch
 from torch import Tensor
 
+from sfw_rl.compiling import compile_fn
 from sfw_rl.sim.collision import person_contact
 from sfw_rl.sim.maps import WorldTensors
 from sfw_rl.sim.sfm import (
@@ -157,9 +158,15 @@ class SFWPlanner:
         self.candidates = candidate_grid(cfg, self.device, self.dtype)  # [C,2]
         self.rank = tie_rank(self.candidates)
         self.world = world
-        self.resolution = float(world.resolution)
-        self.origin = (float(world.origin[0]), float(world.origin[1]))
-        self.bounds = tuple(float(b) for b in world.bounds)
+        # the map's placement as 0-d float64 tensors, not floats: a compiled step bakes floats in
+        # (sfw_rl.compiling), and these differ from world to world, so as tensors one graph serves every world
+        # (the values and the arithmetic are those of floats: a 0-d tensor does not promote the float32 ones)
+        def scalar(value: float) -> Tensor:
+            return torch.tensor(float(value), dtype=torch.float64, device=self.device)
+
+        self.resolution = scalar(world.resolution)
+        self.origin = (scalar(world.origin[0]), scalar(world.origin[1]))
+        self.bounds = tuple(scalar(b) for b in world.bounds)
         distance = world.distance.to(self.device, self.dtype)
         self.grid_shape = tuple(distance.shape)
         self.cost_grid = costmap_from_distance(distance, inscribed_radius(cfg), float(cfg.inflation_radius),
@@ -174,8 +181,8 @@ class SFWPlanner:
         # the collision geometry (sfw_rl.sim.collision): the simulator's margins plus the safety margin
         self.person_reach = float(cfg.person_margin) + float(cfg.safety_margin)
         self.wall_reach = float(cfg.robot_radius) + float(cfg.wall_margin) + float(cfg.safety_margin)
-        self._step = torch.compile(self._step_impl, dynamic=True) if cfg.compile else self._step_impl
-        self._cheap = torch.compile(self._cheap_step_impl, dynamic=True) if cfg.compile else self._cheap_step_impl
+        self._step = compile_fn(self._step_impl, dynamic=True) if cfg.compile else self._step_impl
+        self._cheap = compile_fn(self._cheap_step_impl, dynamic=True) if cfg.compile else self._cheap_step_impl
 
     @property
     def num_candidates(self) -> int:
