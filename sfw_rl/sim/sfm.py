@@ -137,25 +137,37 @@ def upper_pairs(n: int, device: torch.device | str = "cpu") -> tuple[Tensor, Ten
 
 
 def mutual_social_force(px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, mask: Tensor, p: SFMParams,
-                        pairs: tuple[Tensor, Tensor, Tensor] | None = None, pair_valid: Tensor | None = None
-                        ) -> tuple[Tensor, Tensor]:
+                        pairs: tuple[Tensor, Tensor, Tensor] | None = None, pair_valid: Tensor | None = None,
+                        pairs_outer: bool = False) -> tuple[Tensor, Tensor]:
     """Sum of the social forces (fx, fy) [...,N] on each agent from the other valid agents (``mask``).
 
     Each unordered pair is evaluated once (the force is antisymmetric, see :func:`social_geometry`):
     N(N-1)/2 evaluations instead of N^2, accumulated with one small matmul. ``pair_valid`` [..., N(N-1)/2]
     (0/1 floats, :func:`pair_validity`) replaces the per-pair gather of ``mask`` where the caller steps the
     same people many times: compiled for a CPU, gathering bools costs an element-by-element conversion.
+
+    ``pairs_outer`` (inputs [..., K, N] with K wider than the pairs, the planner's candidates): the pair
+    formulas run on [..., Q, K] copies, so a compiled kernel's vectors run along K and every operand of a
+    pair is a contiguous row instead of a gather through the pair indices (1.2x on this function at 16 x 44
+    rows, AMD EPYC, one thread). The forces come back to [..., K, Q] before the same matmul: the same
+    numbers either way.
     """
     n = px.shape[-1]
     if n < 2:
         return torch.zeros_like(px), torch.zeros_like(py)
     i, j, incidence = pairs if pairs is not None else upper_pairs(n, px.device)
+    dim = -2 if pairs_outer else -1
+    if pairs_outer:
+        px, py, vx, vy = (t.transpose(-1, -2).contiguous() for t in (px, py, vx, vy))
+
     def pick(t: Tensor, idx: Tensor) -> Tensor:
-        return torch.index_select(t, -1, idx)
+        return torch.index_select(t, dim, idx)
 
     geometry = social_geometry(pick(px, j) - pick(px, i), pick(py, j) - pick(py, i),
                                pick(vx, i) - pick(vx, j), pick(vy, i) - pick(vy, j), p)
     fx, fy = social_force_from_geometry(geometry, p, p.epsilon)
+    if pairs_outer:
+        fx, fy = fx.transpose(-1, -2).contiguous(), fy.transpose(-1, -2).contiguous()
     if pair_valid is None:
         pair_valid = pair_validity(mask, (i, j, incidence), fx.dtype)
     both = pair_valid > 0
