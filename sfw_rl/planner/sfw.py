@@ -181,6 +181,10 @@ class SFWPlanner:
         # the collision geometry (sfw_rl.sim.collision): the simulator's margins plus the safety margin
         self.person_reach = float(cfg.person_margin) + float(cfg.safety_margin)
         self.wall_reach = float(cfg.robot_radius) + float(cfg.wall_margin) + float(cfg.safety_margin)
+        # the exact prediction's pedestrian pairs along the candidates when compiled (the kernel's vectors then
+        # load whole rows: 1.1-1.2x the planner at 16-1024 rows), along the pairs in eager mode (its separate
+        # ops pay for the transposes: 0.8x at 256 rows); the same numbers either way
+        self.pairs_outer = bool(cfg.compile)
         self._step = compile_fn(self._step_impl, dynamic=True) if cfg.compile else self._step_impl
         self._cheap = compile_fn(self._cheap_step_impl, dynamic=True) if cfg.compile else self._cheap_step_impl
 
@@ -218,18 +222,18 @@ class SFWPlanner:
 
     def people_step(self, px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, gx: Tensor, gy: Tensor, mask: Tensor,
                     rfx: Tensor, rfy: Tensor, pairs: tuple[Tensor, Tensor, Tensor], moving: Tensor | None = None,
-                    pair_valid: Tensor | None = None, per_candidate: bool = False
+                    pair_valid: Tensor | None = None, pairs_outer: bool = False
                     ) -> tuple[Tensor, Tensor, Tensor, Tensor]:
         """Advance predicted people (per axis, [...,P]) one rollout step under the SFM: naive goal (gx, gy),
         the other perceived people (each pair once) and the force (rfx, rfy) of the robot as an agent,
         all from the state at the start of the step. ``pairs``: :func:`upper_pairs` of P (an argument, so a
         compiled step does not specialise on the people count). Unperceived slots, and standing people
         (``moving`` False: static, or waiting out a start delay), keep zero velocity and stay in place.
-        ``per_candidate``: people [B, K, P] of the exact prediction, whose pairs are evaluated along the
-        candidates (:func:`mutual_social_force`'s ``pairs_outer``; same numbers, faster compiled)."""
+        ``pairs_outer``: people [B, K, P] of the exact prediction, whose pairs are then evaluated along the
+        candidates (:func:`mutual_social_force`; same numbers)."""
         p, v0 = self.people_sfm, float(self.cfg.people_velocity)
         fx, fy = goal_force_xy(px, py, vx, vy, gx, gy, v0, p)
-        mx, my = mutual_social_force(px, py, vx, vy, mask, p, pairs, pair_valid, pairs_outer=per_candidate)
+        mx, my = mutual_social_force(px, py, vx, vy, mask, p, pairs, pair_valid, pairs_outer=pairs_outer)
         vx = vx + (fx + mx + rfx) * self.dt
         vy = vy + (fy + my + rfy) * self.dt
         scale = (v0 / torch.sqrt(vx * vx + vy * vy).clamp(min=1e-12)).clamp(max=1.0)
@@ -271,7 +275,7 @@ class SFWPlanner:
         av, aw = float(cfg.max_trans_acc) * dt, float(cfg.max_rot_acc) * dt
         if predict:
             px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy, pairs, moving, pair_valid,
-                                              per_candidate=True)
+                                              pairs_outer=self.pairs_outer)
         v = v + (vc - v).clamp(-av, av)
         w = w + (wc - w).clamp(-aw, aw)
         mid = th + 0.5 * w * dt  # midpoint unicycle, as the simulator integrates
