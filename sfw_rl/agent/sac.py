@@ -290,7 +290,7 @@ class Learner:
             # numbers, and a checkpointed RNG state resumes it exactly)
             torch._inductor.config.fallback_random = True
             self._losses = compile_fn(sac.losses, fullgraph=True, dynamic=False,
-                                         mode="reduce-overhead" if cfg.cudagraphs else None)
+                                      mode="reduce-overhead" if cfg.cudagraphs else None)
 
     def step(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
         """One SAC update; returns the detached [loss_actor, loss_qvalue, loss_alpha, alpha, entropy]."""
