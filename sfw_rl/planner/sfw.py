@@ -181,10 +181,6 @@ class SFWPlanner:
         # the collision geometry (sfw_rl.sim.collision): the simulator's margins plus the safety margin
         self.person_reach = float(cfg.person_margin) + float(cfg.safety_margin)
         self.wall_reach = float(cfg.robot_radius) + float(cfg.wall_margin) + float(cfg.safety_margin)
-        # the exact prediction's pedestrian pairs along the candidates when compiled (the kernel's vectors then
-        # load whole rows: 1.1-1.2x the planner at 16-1024 rows), along the pairs in eager mode (its separate
-        # ops pay for the transposes: 0.8x at 256 rows); the same numbers either way
-        self.pairs_outer = bool(cfg.compile)
         self._step = compile_fn(self._step_impl, dynamic=True) if cfg.compile else self._step_impl
         self._cheap = compile_fn(self._cheap_step_impl, dynamic=True) if cfg.compile else self._cheap_step_impl
 
@@ -274,8 +270,11 @@ class SFWPlanner:
         rr = float(cfg.robot_radius)
         av, aw = float(cfg.max_trans_acc) * dt, float(cfg.max_rot_acc) * dt
         if predict:
+            # the pedestrian pairs along the candidates when compiled (the kernel's vectors then load whole
+            # rows: 1.1-1.2x the planner at 16-1024 rows), along the pairs in eager mode (its separate ops pay
+            # for the transposes: 0.8x at 256 rows); the same numbers either way
             px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy, pairs, moving, pair_valid,
-                                              pairs_outer=self.pairs_outer)
+                                              pairs_outer=bool(cfg.compile))
         v = v + (vc - v).clamp(-av, av)
         w = w + (wc - w).clamp(-aw, aw)
         mid = th + 0.5 * w * dt  # midpoint unicycle, as the simulator integrates
