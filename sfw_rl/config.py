@@ -40,6 +40,11 @@ class TrainingEvalConfig:
     # wait during an evaluation, so on a quiet machine it may use every core: 2 threads take ~25% less wall
     # time on 2 cores, same metrics (README "Benchmarks"); on shared cores extra threads can stall
     threads: int = 0
+    # run the periodic evaluations in a process of their own on a snapshot of the actor, so the learner never
+    # waits for them (sfw_rl/runs/background_eval.py): same metrics, logged at the snapshot's frames a few
+    # batches later; worth it where a core idles, as the collector's does at update-to-data ratio 1. Its
+    # threads: evaluation.threads, else the training process's. The final evaluation stays in the process
+    background: bool = False
 
 
 @dataclass
@@ -70,7 +75,7 @@ class TaskConfig:
 
 
 # what best_metric may select by: the in-training evaluation's success, collision rate and return (it logs
-# more, train.HELD_OUT_METRICS, but those can be NaN or better when lower)
+# more, runs.held_out.HELD_OUT_METRICS, but those can be NaN or better when lower)
 EVAL_KEYS = ("eval/success", "eval/collision", "eval/return")
 
 

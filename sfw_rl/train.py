@@ -7,11 +7,12 @@ or PPO (TorchRL ``ClipPPOLoss`` + ``GAE``). Off-policy algorithms learn from a m
 persisted incrementally (``agent/replay.py``) with optional n-step returns (TorchRL ``MultiStep``). The loop
 follows TorchRL's own examples: collect a batch, learn from it (extend the buffer and do
 ``updates_per_batch`` gradient steps, or PPO's epochs over the batch), evaluate the mean policy on held-out
-scenarios every ``evaluation.every_frames`` frames (keeping ``best.pt`` by that evaluation), checkpoint."""
+scenarios every ``evaluation.every_frames`` frames (keeping ``best.pt`` by that evaluation; in this process,
+or with ``evaluation.background`` in a worker process of its own, ``runs/background_eval.py``), checkpoint."""
 
 from __future__ import annotations
 
-import contextlib
+import copy
 import functools
 import json
 import multiprocessing as mp
@@ -29,29 +30,28 @@ from omegaconf import DictConfig, OmegaConf
 from torchrl.collectors import Collector, MultiAsyncCollector, MultiSyncCollector
 from torchrl.data.postprocs import MultiStep
 from torchrl.envs import EnvBase, ParallelEnv
-from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.weight_update import SharedMemWeightSyncScheme
 from tqdm import tqdm
 
 from sfw_rl.agent.algorithms import make_algorithm
 from sfw_rl.agent.replay import MemmapReplay, ReplayBufferError
 from sfw_rl.config import TrainConfig, register, validate_train
-from sfw_rl.envs.rollout import constant_weights, evaluate_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
-from sfw_rl.results.metrics import aggregate, json_safe
+from sfw_rl.results.metrics import json_safe
+from sfw_rl.runs.background_eval import BackgroundEvaluator, EvalTask
 from sfw_rl.runs.checkpoint import BEST, CheckpointError, load_checkpoint, resolve_checkpoint, save_checkpoint
+from sfw_rl.runs.held_out import (
+    BASELINE,
+    EVAL,
+    actor_policy,
+    baseline_policy,
+    eval_parts,
+    held_out,
+)
 from sfw_rl.runs.logging_utils import make_logger
-from sfw_rl.worlds.config import ScenarioConfig
 from sfw_rl.worlds.generator import resolve_scenarios
 
 register()
-
-# the held-out evaluation's randomisation seed: the same for every training seed, so the runs of a seed
-# sweep are scored on exactly the same episodes
-EVAL_SEED = 1_000_003
-# metrics (sfw_rl.results.metrics names) that every held-out evaluation logs beside success, collision and return
-HELD_OUT_METRICS = ("time_to_goal", "path_length", "sw_step", "person_collisions", "recoveries")
-
 
 def make_env(parts: EnvParts, device: str = "cpu", threads: int = 0) -> SFWEnv:
     """Module-level env factory: picklable, so collector and ParallelEnv workers can call it."""
@@ -70,21 +70,6 @@ def train_parts(cfg: TrainConfig) -> EnvParts:
                     reward=cfg.reward, weights=cfg.weights, seed=cfg.seed)
 
 
-def eval_parts(cfg: TrainConfig) -> list[tuple[EnvParts, torch.Tensor]]:
-    """Held-out evaluation env parts per world and the scenario index of each row (scenario x runs): the
-    validation set (``evaluation.scenario``), or the named ``evaluation.episodes`` when listed."""
-    ev = cfg.evaluation
-    refs = ScenarioConfig(source="named", world=cfg.scenario.world, episodes=list(ev.episodes)) if ev.episodes \
-        else ev.scenario
-    out = []
-    for world, scenarios in resolve_scenarios(refs, cfg.sim.robot.radius):
-        env_cfg = replace(cfg.env, batch_size=len(scenarios) * ev.runs)
-        parts = EnvParts(world=world, scenarios=scenarios, sim=replace(cfg.sim), planner=cfg.planner, env=env_cfg,
-                         reward=cfg.reward, weights=cfg.weights, seed=EVAL_SEED)
-        out.append((parts, torch.arange(len(scenarios)).repeat_interleave(ev.runs)))
-    return out
-
-
 def use_spawn() -> None:
     """Start collector and ParallelEnv workers with ``spawn``, TorchRL's own default.
 
@@ -99,18 +84,6 @@ def learner_threads(cfg: TrainConfig) -> int:
     """Torch threads of the training process (learner, evaluations): ``learner_threads``, else ``threads``;
     0 = torch's default."""
     return cfg.learner_threads or cfg.threads
-
-
-@contextlib.contextmanager
-def torch_threads(n: int):
-    """Run the block with ``n`` torch intra-op threads (0: leave them as they are), then restore them."""
-    before = torch.get_num_threads()
-    if n > 0:
-        torch.set_num_threads(n)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(before)
 
 
 def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int):
@@ -210,6 +183,11 @@ class Trainer:
         self.logger = make_logger(cfg.logger, run_dir)
         self.eval_sets = eval_parts(cfg)
         self.history: list[dict] = []
+        self.baseline_metrics: dict[str, float] = {}
+        # evaluation.background: the worker process while run() runs, and the evaluations a checkpoint left
+        # in flight, to submit again
+        self.background: BackgroundEvaluator | None = None
+        self.unfinished: list[EvalTask] = []
 
     # -------------------------------------------------------------- pieces
 
@@ -243,49 +221,19 @@ class Trainer:
             losses = self.update()
         return dict(zip(self.algo.loss_names, losses.tolist(), strict=True))
 
-    def _held_out(self, policy, prefix: str) -> dict[str, float]:
-        """``policy`` on every held-out episode x run, through the evaluation app's own path
-        (``evaluate_episodes``): success, collision rate and return, plus the means of
-        :data:`HELD_OUT_METRICS`; with ``record.mcap`` / ``record.rrd`` the episodes are also written under
-        ``recordings/``."""
-        rec = self.cfg.record
-        recording = rec.mcap or rec.rrd
-        batches, metrics = [], []
-        for parts, scenarios in self.eval_sets:
-            env = SFWEnv(parts, device=self.cfg.device, trace=True, trace_candidates=recording)
-            with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad(), \
-                    torch_threads(self.cfg.evaluation.threads):
-                batch, m = evaluate_episodes(env, policy, scenarios, self.cfg.evaluation.max_agent_steps or None,
-                                             progress=f"{prefix} at {self.frames} frames",
-                                             progress_bar=self.cfg.logger.progress)
-            batches.append(batch)
-            metrics.append(m)
-            if recording:
-                from sfw_rl.record import write_batch
-
-                write_batch(batch, self.run_dir / "recordings" / f"{prefix}_{self.frames:08d}", mcap=rec.mcap,
-                            rrd=rec.rrd, max_episodes=rec.max_episodes, methods=[prefix] * len(scenarios),
-                            metrics=m, meta={"frames": self.frames})
-        cat = lambda f: torch.cat([f(r).float() for r in batches])  # noqa: E731
-        out = {f"{prefix}/success": cat(lambda r: r.success).mean().item(),
-               f"{prefix}/collision": cat(lambda r: r.collision).mean().item(),
-               f"{prefix}/return": cat(lambda r: r.episode_return).mean().item()}
-        # averaged as evaluate's tables average them (results.metrics.aggregate: time, path and SW_step over the
-        # successful episodes only; NaN, written as null, when there is none)
-        joined = aggregate({k: torch.cat([m[k].cpu() for m in metrics]) for k in ("success", *HELD_OUT_METRICS)})
-        out |= {f"{prefix}/{k}": joined[k] for k in HELD_OUT_METRICS}
-        return out
-
     def evaluate(self) -> dict[str, float]:
-        return self._held_out(lambda td: self.actor(td.clone()).get("action"), "eval")
+        """The actor on the held-out set now, in this process (``runs.held_out.held_out``)."""
+        return held_out(self.cfg, self.eval_sets, actor_policy(self.actor), EVAL, self.frames, self.run_dir)
 
     def baseline(self) -> dict[str, float]:
-        return self._held_out(constant_weights(torch.tensor(self.cfg.weights.initial)), "baseline_sfw")
+        """The static weights on the held-out set now, in this process."""
+        return held_out(self.cfg, self.eval_sets, baseline_policy(self.cfg), BASELINE, self.frames, self.run_dir)
 
     def state(self) -> dict:
         return {"algorithm": self.cfg.agent.algorithm, "agent": self.algo.state_dict(),
                 "actor": self.actor.state_dict(), "frames": self.frames, "updates": self.updates,
                 "history": json.dumps(self.history), "best": json.dumps(self.best), "torch_rng": torch.get_rng_state(),
+                "pending_evaluations": [t.to_state() for t in self.in_flight()],
                 **({"cuda_rng": torch.cuda.get_rng_state()} if str(self.cfg.device).startswith("cuda") else {})}
 
     def save(self) -> Path:
@@ -308,20 +256,24 @@ class Trainer:
     def config_yaml(self) -> str:
         return OmegaConf.to_yaml(OmegaConf.structured(self.cfg))
 
-    def consider_best(self, metrics: dict[str, float]) -> bool:
+    def consider_best(self, metrics: dict[str, float], frames: int | None = None,
+                      actor_state: dict[str, torch.Tensor] | None = None) -> bool:
         """Write ``best.pt`` (the actor, as ``load_policy`` reads it) when this evaluation beats the best so
-        far by ``best_metric``, ties broken by ``best_tie_break``; off when ``best_metric`` is empty."""
+        far by ``best_metric``, ties broken by ``best_tie_break``; off when ``best_metric`` is empty.
+        ``frames`` / ``actor_state``: the snapshot a background evaluation scored (default: now's actor)."""
         cfg = self.cfg
+        frames = self.frames if frames is None else frames
+        actor_state = self.actor.state_dict() if actor_state is None else actor_state
         if not cfg.best_metric or cfg.best_metric not in metrics:
             return False
         score = [float(metrics[cfg.best_metric]), float(metrics.get(cfg.best_tie_break, 0.0))]
         if self.best is not None and score <= self.best:
             return False
         self.best = score
-        save_checkpoint(self.run_dir / "checkpoints", {"actor": self.actor.state_dict(), "frames": self.frames,
+        save_checkpoint(self.run_dir / "checkpoints", {"actor": actor_state, "frames": frames,
                                                        "metrics": json.dumps(metrics)},
-                        self.config_yaml(), self.frames, name=BEST)
-        tqdm.write(f"best so far at {self.frames} frames: {cfg.best_metric}={score[0]:.3f}, "
+                        self.config_yaml(), frames, name=BEST)
+        tqdm.write(f"best so far at {frames} frames: {cfg.best_metric}={score[0]:.3f}, "
                    f"{cfg.best_tie_break}={score[1]:.3f}")
         return True
 
@@ -344,6 +296,7 @@ class Trainer:
         self.frames, self.updates = int(state["frames"]), int(state["updates"])
         self.history = json.loads(state["history"])
         self.best = json.loads(state.get("best", "null"))
+        self.unfinished = [EvalTask.from_state(t) for t in state.get("pending_evaluations", [])]
         torch.set_rng_state(state["torch_rng"])
         if "cuda_rng" in state and torch.cuda.is_available():
             torch.cuda.set_rng_state(state["cuda_rng"])
@@ -356,18 +309,69 @@ class Trainer:
 
     # -------------------------------------------------------------- loop
 
-    def start_evaluations(self) -> dict[str, float]:
-        """Before the loop: the static weights on the held-out set (``evaluation.baseline``) and, for a new
-        run, the untrained actor as frame 0 of the learning curve (``evaluation.at_start``)."""
+    def snapshot(self, prefix: str, for_best: bool) -> EvalTask:
+        """An evaluation of the actor as it is now, to run later (its weights copied)."""
+        return EvalTask(prefix, self.frames, {k: v.detach().clone() for k, v in self.actor.state_dict().items()},
+                        for_best)
+
+    def in_flight(self) -> list[EvalTask]:
+        """Evaluations submitted but not yet recorded, oldest first: what a checkpoint keeps."""
+        return self.unfinished + (self.background.pending if self.background is not None else [])
+
+    def run_now(self, task: EvalTask) -> dict[str, float]:
+        """``task`` in this process (an evaluation a checkpoint left in flight, or a start evaluation)."""
+        if task.actor_state is None:
+            policy = baseline_policy(self.cfg)
+        else:
+            actor = copy.deepcopy(self.actor)
+            actor.load_state_dict(task.actor_state)
+            policy = actor_policy(actor)
+        return held_out(self.cfg, self.eval_sets, policy, task.prefix, task.frames, self.run_dir)
+
+    def record(self, task: EvalTask, metrics: dict[str, float], background: bool) -> None:
+        """A finished evaluation: logged at its snapshot's frames, kept (the baseline for the summary, an
+        actor's in the history, in frame order), and weighed for ``best.pt`` when it competes."""
+        self.logger.log(metrics, task.frames)
+        if task.prefix == BASELINE:
+            self.baseline_metrics = metrics
+        else:
+            at = len(self.history)
+            while at > 0 and self.history[at - 1]["frames"] > task.frames:
+                at -= 1
+            self.history.insert(at, {"frames": task.frames, **metrics})
+        if background:
+            tqdm.write(f"{task.prefix} at {task.frames} frames (background): success="
+                       f"{metrics[f'{task.prefix}/success']:.3f}, return={metrics[f'{task.prefix}/return']:.1f}")
+        if task.for_best:
+            self.consider_best(metrics, task.frames, task.actor_state)
+
+    def collect_background(self, wait: bool = False) -> dict[str, float]:
+        """Record the background evaluations finished so far (every one submitted, with ``wait``); the
+        metrics of the latest actor evaluation among them ({} if none)."""
+        latest: dict[str, float] = {}
+        if self.background is None:
+            return latest
+        for task, metrics in (self.background.wait() if wait else self.background.poll()):
+            self.record(task, metrics, background=True)
+            if task.prefix == EVAL:
+                latest = metrics
+        return latest
+
+    def start_evaluations(self) -> None:
+        """Before the loop: the evaluations a checkpoint left in flight, the static weights on the held-out
+        set (``evaluation.baseline``) and, for a new run, the untrained actor as frame 0 of the learning
+        curve (``evaluation.at_start``); submitted to the background evaluator when there is one."""
         cfg = self.cfg.evaluation
-        baseline = self.baseline() if cfg.baseline else {}
-        if baseline:
-            self.logger.log(baseline, self.frames)
+        tasks, self.unfinished = self.unfinished, []
+        if cfg.baseline and not any(t.prefix == BASELINE for t in tasks):
+            tasks.append(EvalTask(BASELINE, self.frames))
         if cfg.at_start and self.frames == 0:
-            start_eval = self.evaluate()
-            self.logger.log(start_eval, 0)
-            self.history.append({"frames": 0, **start_eval})
-        return baseline
+            tasks.append(self.snapshot(EVAL, for_best=False))
+        for task in tasks:
+            if self.background is not None:
+                self.background.submit(task)
+            else:
+                self.record(task, self.run_now(task), background=False)
 
     def run(self) -> dict:
         cfg = self.cfg
@@ -377,7 +381,20 @@ class Trainer:
         if remaining <= 0:
             print(f"nothing to do: {self.frames} frames already trained")
             return {}
-        baseline = self.start_evaluations()
+        if cfg.evaluation.background:
+            spec = self.action_spec.space
+            self.background = BackgroundEvaluator(cfg, self.run_dir, self.obs_size, spec.low, spec.high)
+        try:
+            return self.train(remaining)
+        finally:
+            if self.background is not None:
+                self.background.close(kill=bool(self.background.pending))
+                self.background = None
+
+    def train(self, remaining: int) -> dict:
+        """The loop of :meth:`run`: collect, learn, evaluate, checkpoint; then the final evaluation."""
+        cfg = self.cfg
+        self.start_evaluations()
         collector = make_collector(cfg, self.parts, self.policy, remaining)
         evals, ckpts = Every(cfg.evaluation.every_frames, self.frames), Every(cfg.checkpoint_every_frames, self.frames)
         progress = Progress(cfg, self.frames)
@@ -392,9 +409,13 @@ class Trainer:
                 recent.add(batch)
                 logs.update(self.train_stats(batch, recent, time.perf_counter() - start))
                 if evals.due(self.frames):
-                    last_eval = self.evaluate()
-                    logs.update(last_eval)
-                    self.consider_best(last_eval)
+                    if self.background is not None:
+                        self.background.submit(self.snapshot(EVAL, for_best=True))
+                    else:
+                        last_eval = self.evaluate()
+                        logs.update(last_eval)
+                        self.consider_best(last_eval)
+                last_eval = self.collect_background() or last_eval
                 self.logger.log(logs, self.frames)
                 self.history.append({"frames": self.frames, **logs})
                 progress.update(self.frames, batch.numel(), logs, last_eval)
@@ -414,13 +435,15 @@ class Trainer:
             print(f"{name}: stopped at {self.frames} frames; checkpoint {ckpt}; resume with resume={self.run_dir}",
                   file=sys.stderr)
             sys.exit(128 + stop.signum)
+        self.collect_background(wait=True)
         final = self.evaluate()
         self.consider_best(final)
         self.logger.log(final, self.frames)
         self.history.append({"frames": self.frames, **final})
         ckpt = self.save()
         summary = {"frames": self.frames, "updates": self.updates, "checkpoint": str(ckpt),
-                   "logs": str(self.logger.path), "wall_s": time.perf_counter() - start, **baseline, **final}
+                   "logs": str(self.logger.path), "wall_s": time.perf_counter() - start, **self.baseline_metrics,
+                   **final}
         (self.run_dir / "summary.json").write_text(json.dumps(json_safe(summary), indent=2))
         return summary
 
