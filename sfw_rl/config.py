@@ -43,7 +43,7 @@ class TrainingEvalConfig:
     # run the periodic evaluations in a process of their own on a snapshot of the actor, so the learner never
     # waits for them (sfw_rl/runs/background_eval.py): same metrics, logged at the snapshot's frames a few
     # batches later; worth it where a core idles, as the collector's does at update-to-data ratio 1. Its
-    # threads: evaluation.threads, else the training process's. The final evaluation stays in the process
+    # threads: evaluation.threads, else the training process's. The run waits for the final one there
     background: bool = False
 
 

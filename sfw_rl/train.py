@@ -435,11 +435,14 @@ class Trainer:
             print(f"{name}: stopped at {self.frames} frames; checkpoint {ckpt}; resume with resume={self.run_dir}",
                   file=sys.stderr)
             sys.exit(128 + stop.signum)
-        self.collect_background(wait=True)
-        final = self.evaluate()
-        self.consider_best(final)
-        self.logger.log(final, self.frames)
-        self.history.append({"frames": self.frames, **final})
+        if self.background is not None:  # the worker has compiled its planner already: the final one there too
+            self.background.submit(self.snapshot(EVAL, for_best=True))
+            final = self.collect_background(wait=True)
+        else:
+            final = self.evaluate()
+            self.consider_best(final)
+            self.logger.log(final, self.frames)
+            self.history.append({"frames": self.frames, **final})
         ckpt = self.save()
         summary = {"frames": self.frames, "updates": self.updates, "checkpoint": str(ckpt),
                    "logs": str(self.logger.path), "wall_s": time.perf_counter() - start, **self.baseline_metrics,
