@@ -552,6 +552,10 @@ def main(dcfg: DictConfig) -> None:
         print(f"train: collector.kind={cfg.collector.kind} cannot run inside a joblib sweep job; using 'single' "
               "(use hydra/launcher=submitit_local to keep multi-process collection)", file=sys.stderr)
         cfg.collector.kind = "single"
+    if "joblib" in launcher.lower() and cfg.evaluation.background:  # the same holds for the evaluation worker
+        print("train: evaluation.background cannot run inside a joblib sweep job; evaluating in the training "
+              "process (use hydra/launcher=submitit_local to keep it)", file=sys.stderr)
+        cfg.evaluation.background = False
     try:
         summary = Trainer(cfg, run_dir).run()
     except CheckpointError as e:

@@ -59,7 +59,8 @@ def test_multirun_sweep_over_social_coefficient(tmp_path, launcher):
     sweep = tmp_path / "sweep"
     extra = ["hydra.launcher.n_jobs=2"] if launcher == "joblib" else ["hydra.launcher.timeout_min=10"]
     r = run_train(tmp_path, "-m", "+experiment=smoke", "reward.c_s=1.0,5.0", f"hydra/launcher={launcher}",
-                  f"hydra.sweep.dir={sweep}", "evaluation.baseline=false", *extra, timeout=700)
+                  f"hydra.sweep.dir={sweep}", "evaluation.baseline=false", "evaluation.background=true", *extra,
+                  timeout=700)  # submitit jobs host the evaluation worker; joblib's fall back to in-process
     assert r.returncode == 0, r.stderr[-3000:]
     summaries = sorted(sweep.rglob("summary.json"))
     assert len(summaries) == 2, [str(p) for p in sweep.rglob("*")][:50]

@@ -12,5 +12,5 @@ agent:
   compile: true
 collector: {kind: multi_async, workers: 1, frames_per_batch: 256, total_frames: 300000}
 # the evaluations in a process of their own, one thread, in the collector's idle time: the learner never
-# waits for them (a 40k-frame run: 604 -> 548 s, README "Benchmarks"); same metrics
+# waits for them (40k-frame runs, three pairs: 56-82 s shorter, README "Benchmarks"); same metrics
 evaluation: {background: true, threads: 1}
