@@ -400,6 +400,7 @@ class Trainer:
         progress = Progress(cfg, self.frames)
         recent = RecentSuccess()
         start, last_eval = time.perf_counter(), {}
+        evaluated_at = -1  # frames of the latest periodic evaluation (the final one reuses it when they match)
         stop = StopFlag()
         try:
             for batch in collector:
@@ -409,6 +410,7 @@ class Trainer:
                 recent.add(batch)
                 logs.update(self.train_stats(batch, recent, time.perf_counter() - start))
                 if evals.due(self.frames):
+                    evaluated_at = self.frames
                     if self.background is not None:
                         self.background.submit(self.snapshot(EVAL, for_best=True))
                     else:
@@ -435,9 +437,16 @@ class Trainer:
             print(f"{name}: stopped at {self.frames} frames; checkpoint {ckpt}; resume with resume={self.run_dir}",
                   file=sys.stderr)
             sys.exit(128 + stop.signum)
+        # the final evaluation: the periodic one when the last batch ended on an evaluation period (the same
+        # weights and episodes, so the same metrics), else a new one
         if self.background is not None:  # the worker has compiled its planner already: the final one there too
-            self.background.submit(self.snapshot(EVAL, for_best=True))
-            final = self.collect_background(wait=True)
+            if evaluated_at != self.frames:
+                self.background.submit(self.snapshot(EVAL, for_best=True))
+            self.collect_background(wait=True)
+            final = next(h for h in reversed(self.history) if "eval/return" in h and h["frames"] == self.frames)
+            final = {k: v for k, v in final.items() if k.startswith(f"{EVAL}/")}
+        elif evaluated_at == self.frames:
+            final = last_eval
         else:
             final = self.evaluate()
             self.consider_best(final)

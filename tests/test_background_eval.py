@@ -1,6 +1,7 @@
 """``evaluation.background``: held-out evaluations in a worker process score each actor snapshot exactly as
 the training process would, change nothing the learner does, and survive a kill through the checkpoint."""
 
+import contextlib
 import json
 from pathlib import Path
 
@@ -27,9 +28,15 @@ def config(*overrides: str):
         return OmegaConf.to_object(compose("train", overrides=[*SMOKE, *overrides]))
 
 
-def evaluator(trainer: Trainer) -> BackgroundEvaluator:
+@contextlib.contextmanager
+def evaluator(trainer: Trainer):
+    """A background evaluator for ``trainer``'s config, stopped at once afterwards whatever happened."""
     spec = trainer.action_spec.space
-    return BackgroundEvaluator(trainer.cfg, trainer.run_dir, trainer.obs_size, spec.low, spec.high)
+    bg = BackgroundEvaluator(trainer.cfg, trainer.run_dir, trainer.obs_size, spec.low, spec.high)
+    try:
+        yield bg
+    finally:
+        bg.close(kill=True)
 
 
 class Killed(Exception):
@@ -54,8 +61,7 @@ def test_background_evaluator_scores_each_snapshot_as_the_training_process_does(
         out.bias.fill_(9.0)  # after the snapshots: no evaluation may see this
     expected = [trainer.run_now(t) for t in tasks]
     assert len({m["eval/return"] for m in expected[1:]}) == 3  # the snapshots do differ
-    bg = evaluator(trainer)
-    try:
+    with evaluator(trainer) as bg:
         for t in tasks:
             bg.submit(t)
         assert bg.pending == tasks
@@ -67,31 +73,29 @@ def test_background_evaluator_scores_each_snapshot_as_the_training_process_does(
         bg.submit(EvalTask(EVAL, 999, {"no such weight": torch.zeros(1)}, True))
         with pytest.raises(BackgroundEvalError, match=r"(?s)eval at 999 frames failed.*no such weight"):
             bg.wait()
-    finally:
-        bg.close(kill=True)
 
 
 @pytest.mark.integration
 def test_background_evaluator_that_dies_is_reported_with_its_task(tmp_path):
     trainer = Trainer(config(), tmp_path)
-    bg = evaluator(trainer)
-    try:
+    with evaluator(trainer) as bg:
         bg.submit(trainer.snapshot(EVAL, for_best=True))
         bg._proc.kill()
         with pytest.raises(BackgroundEvalError, match=r"died \(exit code -9\) during eval at 0 frames"):
             bg.wait()
-    finally:
-        bg.close(kill=True)
 
 
 @pytest.mark.integration
-def test_training_with_background_evaluation_learns_and_scores_as_in_process(tmp_path):
+@pytest.mark.parametrize(("frames", "evaluated"), [(128, [0, 64, 128]), (160, [0, 64, 128, 160])])
+def test_training_with_background_evaluation_learns_and_scores_as_in_process(tmp_path, frames, evaluated):
     """The same run (deterministic single collector) with and without the background evaluator: the same
     trained networks, the same summary, the same evaluations at the same frames in the history, and the
-    same best.pt (its frames and the snapshot's weights)."""
+    same best.pt (its frames and the snapshot's weights). The evaluations: at start, every 64 frames, and
+    the final one, which is the periodic one when the run ends on a period (128 frames), never run twice."""
     runs = {}
     for background in (False, True):
-        trainer = Trainer(config(f"evaluation.background={str(background).lower()}"), tmp_path / str(background))
+        trainer = Trainer(config(f"evaluation.background={str(background).lower()}",
+                                 f"collector.total_frames={frames}"), tmp_path / str(background))
         summary = trainer.run()
         best = load_checkpoint(tmp_path / str(background) / "checkpoints" / "best.pt")
         evals = [(h["frames"], json.dumps({k: v for k, v in h.items() if k.startswith("eval/")}))
@@ -104,7 +108,7 @@ def test_training_with_background_evaluation_learns_and_scores_as_in_process(tmp
     assert same(s0) == same(s1)
     assert "baseline_sfw/return" in s1
     assert all(torch.equal(a, b) for a, b in zip(p0, p1, strict=True))
-    assert e0 == e1 and [f for f, _ in e1] == [0, 64, 128, 128]  # at start, periodic, final
+    assert e0 == e1 and [f for f, _ in e1] == evaluated
     assert b0["frames"] == b1["frames"] and b0["metrics"] == b1["metrics"]
     assert all(torch.equal(b0["actor"][k], b1["actor"][k]) for k in b0["actor"])
 
