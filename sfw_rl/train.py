@@ -262,14 +262,14 @@ class Trainer:
         far by ``best_metric``, ties broken by ``best_tie_break``; off when ``best_metric`` is empty.
         ``frames`` / ``actor_state``: the snapshot a background evaluation scored (default: now's actor)."""
         cfg = self.cfg
-        frames = self.frames if frames is None else frames
-        actor_state = self.actor.state_dict() if actor_state is None else actor_state
         if not cfg.best_metric or cfg.best_metric not in metrics:
             return False
         score = [float(metrics[cfg.best_metric]), float(metrics.get(cfg.best_tie_break, 0.0))]
         if self.best is not None and score <= self.best:
             return False
         self.best = score
+        frames = self.frames if frames is None else frames
+        actor_state = self.actor.state_dict() if actor_state is None else actor_state
         save_checkpoint(self.run_dir / "checkpoints", {"actor": actor_state, "frames": frames,
                                                        "metrics": json.dumps(metrics)},
                         self.config_yaml(), frames, name=BEST)
@@ -442,9 +442,9 @@ class Trainer:
         if self.background is not None:  # the worker has compiled its planner already: the final one there too
             if evaluated_at != self.frames:
                 self.background.submit(self.snapshot(EVAL, for_best=True))
-            self.collect_background(wait=True)
-            final = next(h for h in reversed(self.history) if "eval/return" in h and h["frames"] == self.frames)
-            final = {k: v for k, v in final.items() if k.startswith(f"{EVAL}/")}
+            # tasks finish in order, so the latest actor evaluation is the one at these frames (done already
+            # in the last batch's poll, or now)
+            final = self.collect_background(wait=True) or last_eval
         elif evaluated_at == self.frames:
             final = last_eval
         else:
