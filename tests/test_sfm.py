@@ -210,3 +210,17 @@ def test_sfm_params_refuse_bad_values_naming_them():
         SFMParams(relaxation_time=0.0)
     with pytest.raises(ValueError, match=r"sfm.obstacle_mode: expected one of .*got 'closest'"):
         SFMParams(obstacle_mode="closest")
+
+
+def test_wrap_angle_keeps_angles_inside_and_takes_whole_turns_off_the_rest():
+    from sfw_rl.sim.geometry import wrap_angle
+
+    inside = torch.linspace(-math.pi, math.pi, 100_001)[:-1]  # [-pi, pi): bit for bit
+    assert torch.equal(wrap_angle(inside), inside)
+    far = torch.linspace(-40.0, 40.0, 400_001, dtype=torch.float64)
+    ref = torch.remainder(far + math.pi, 2 * math.pi) - math.pi
+    wrapped = wrap_angle(far.float()).double()
+    assert (wrapped - ref).abs().max().item() < 1e-5
+    assert wrapped.min().item() >= -math.pi and wrapped.max().item() < math.pi
+    turned = wrap_angle(torch.tensor([3 * math.pi / 2, -3 * math.pi / 2], dtype=torch.float64))
+    assert (turned - torch.tensor([-math.pi / 2, math.pi / 2], dtype=torch.float64)).abs().max().item() < 1e-15
