@@ -65,6 +65,9 @@ def test_training_projection_and_its_floors():
     assert out["projected_wall_min"] == pytest.approx((fixed + 296_000 / 50) / 60)  # 109.55 min
     assert out["learner_floor_min"] == pytest.approx((fixed + 296_000 * 0.02) / 60)  # 109.55: learner-bound
     assert out["cores_floor_min"] == pytest.approx((fixed + (5920 + 2960) / 2) / 60)  # 84.9: both cores busy
+    # evaluation.background at best: 15 periodic evaluations and the baseline off the learner's path, the final
+    # one still waited for
+    assert out["background_min"] == pytest.approx((fixed - 15 * 30 - 30 + 296_000 / 50) / 60)  # 101.55 min
     # no baseline, ratio 0.25: a quarter of the update time, the same collection
     out = project_run(costs, 300_000, 4_000, 0.25, evals=16, ckpts=31, baseline=False, cores=2)
     assert out["learner_floor_min"] == pytest.approx((fixed - 30 + 1480) / 60)

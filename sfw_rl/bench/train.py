@@ -31,14 +31,19 @@ def project_run(costs: RunCosts, frames: int, warmup_frames: int, ratio: float, 
     warm-up: ``learner_floor``, every update at the learner's own measured speed, one after another (the
     learner is one process); ``cores_floor``, the updates' CPU time and the learning frames' collection
     (``workers / warm-up rate`` core-seconds a frame: each worker busy on its core while it only collects)
-    spread over all ``cores`` with no idle moment."""
+    spread over all ``cores`` with no idle moment. ``background_min``: the projection with
+    ``evaluation.background``'s best case, every evaluation but the final one (which the run waits for) and
+    the baseline off the learner's path; they do share the cores, so a run lies between it and
+    ``projected_wall_min`` (a measured 300k-frame ``sac_ratio1`` run: README "Benchmarks")."""
     warm = min(warmup_frames, frames)
     learning = frames - warm
-    fixed = (costs.startup_s + warm / costs.warmup_frames_per_s + evals * costs.eval_s
-             + (costs.baseline_s if baseline else 0.0) + ckpts * costs.checkpoint_s)
+    beside = (evals - 1) * costs.eval_s + (costs.baseline_s if baseline else 0.0)  # what a worker can take
+    fixed = (costs.startup_s + warm / costs.warmup_frames_per_s + costs.eval_s + beside
+             + ckpts * costs.checkpoint_s)
     updates_s = learning * ratio * costs.update_s
     collect_core_s = learning * costs.workers / costs.warmup_frames_per_s
     return {"projected_wall_min": (fixed + learning / costs.frames_per_s) / 60,
+            "background_min": (fixed - beside + learning / costs.frames_per_s) / 60,
             "learner_floor_min": (fixed + updates_s) / 60,
             "cores_floor_min": (fixed + (updates_s + collect_core_s) / cores) / 60}
 
@@ -123,7 +128,9 @@ def bench_train(device: str = "cpu", frames: int = 4096, overrides: tuple[str, .
                               exp.evaluation.baseline, cores)}
         print(f"train: {fps:.0f} frames/s and {ups:.0f} updates/s at ratio {row['ratio']:.3g}; "
               f"a {project_frames}-frame run projects to {row['projected_wall_min']:.1f} min ({evals} evaluations "
-              f"of {extra['eval_s']:.0f} s); floors: the learner alone ({1 / extra['update_s']:.0f} updates/s) "
+              f"of {extra['eval_s']:.0f} s; {row['background_min']:.1f} min with them all but the final one beside "
+              f"the learner, evaluation.background's best case); floors: the learner alone "
+              f"({1 / extra['update_s']:.0f} updates/s) "
               f"{row['learner_floor_min']:.1f} min, {cores} cores never idle {row['cores_floor_min']:.1f} min",
               flush=True)
     return [row]
