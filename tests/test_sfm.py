@@ -148,12 +148,18 @@ def test_mutual_social_force_sums_the_reference_pair_both_ways():
         assert close(torch.stack((fx[0, :2], fy[0, :2]), -1), [-0.36882, -0.45638, 0.36882, 0.45638])
         assert abs(fx[0, 2].item()) < 1e-9 and abs(fy[0, 2].item()) < 1e-9
         assert fx[0, 3].item() == 0.0 and fy[0, 3].item() == 0.0
-    # the planner's layout [rows, candidates, people]: the pairs evaluated along the candidates give the
-    # same bits, with the reference pair's forces in every candidate row
+    # the planner's people-first layout [people, rows, candidates] (agents_first: the pairs as whole slabs,
+    # one wide matmul) gives the same numbers, with the reference pair's forces in every candidate
     wide = [t.expand(3, 5, 4).contiguous() for t in (px, py, vx, vy)]
     by_people = mutual_social_force(*wide, mask, P, upper_pairs(4), valid)
-    by_candidates = mutual_social_force(*wide, mask, P, upper_pairs(4), valid, pairs_outer=True)
-    assert all(torch.equal(a, b) for a, b in zip(by_people, by_candidates, strict=True))
+    first = [t.permute(2, 0, 1).contiguous() for t in wide]
+    people_first = mutual_social_force(*first, mask.permute(1, 0).unsqueeze(-1), P, upper_pairs(4),
+                                       valid.permute(1, 0).unsqueeze(-1), agents_first=True)
+    assert all((a - b.permute(1, 2, 0)).abs().max().item() < 1e-15
+               for a, b in zip(by_people, people_first, strict=True))
+    from_mask = mutual_social_force(*first, mask.permute(1, 0).unsqueeze(-1), P, agents_first=True)
+    assert all(torch.equal(a, b) for a, b in zip(people_first, from_mask, strict=True))
+    by_candidates = [f.permute(1, 2, 0) for f in people_first]
     assert close(torch.stack((by_candidates[0][2, 4, :2], by_candidates[1][2, 4, :2]), -1),
                  [-0.36882, -0.45638, 0.36882, 0.45638])
 

@@ -218,18 +218,18 @@ class SFWPlanner:
 
     def people_step(self, px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, gx: Tensor, gy: Tensor, mask: Tensor,
                     rfx: Tensor, rfy: Tensor, pairs: tuple[Tensor, Tensor, Tensor], moving: Tensor | None = None,
-                    pair_valid: Tensor | None = None, pairs_outer: bool = False
+                    pair_valid: Tensor | None = None, people_first: bool = False
                     ) -> tuple[Tensor, Tensor, Tensor, Tensor]:
         """Advance predicted people (per axis, [...,P]) one rollout step under the SFM: naive goal (gx, gy),
         the other perceived people (each pair once) and the force (rfx, rfy) of the robot as an agent,
         all from the state at the start of the step. ``pairs``: :func:`upper_pairs` of P (an argument, so a
         compiled step does not specialise on the people count). Unperceived slots, and standing people
         (``moving`` False: static, or waiting out a start delay), keep zero velocity and stay in place.
-        ``pairs_outer``: people [B, K, P] of the exact prediction, whose pairs are then evaluated along the
-        candidates (:func:`mutual_social_force`; same numbers)."""
+        ``people_first``: the exact prediction's people [P, B, K] (:func:`mutual_social_force`'s
+        ``agents_first``) instead of [..., P]."""
         p, v0 = self.people_sfm, float(self.cfg.people_velocity)
         fx, fy = goal_force_xy(px, py, vx, vy, gx, gy, v0, p)
-        mx, my = mutual_social_force(px, py, vx, vy, mask, p, pairs, pair_valid, pairs_outer=pairs_outer)
+        mx, my = mutual_social_force(px, py, vx, vy, mask, p, pairs, pair_valid, agents_first=people_first)
         vx = vx + (fx + mx + rfx) * self.dt
         vy = vy + (fy + my + rfy) * self.dt
         scale = (v0 / torch.sqrt(vx * vx + vy * vy).clamp(min=1e-12)).clamp(max=1.0)
@@ -243,12 +243,12 @@ class SFWPlanner:
         return i, j, incidence.to(self.dtype)
 
     def robot_people_forces(self, x: Tensor, y: Tensor, rvx: Tensor, rvy: Tensor, px: Tensor, py: Tensor,
-                            vx: Tensor, vy: Tensor, mask: Tensor, work_too: bool
+                            vx: Tensor, vy: Tensor, mask: Tensor, work_too: bool, people_first: bool = False
                             ) -> tuple[Tensor, Tensor, Tensor | None, Tensor | None]:
         """:func:`robot_on_people_xy` with the planner's SFM: the side-preferring force moves the
         predicted people (the robot feels its negation); with ``work_too`` also the social work's."""
         return robot_on_people_xy(x, y, rvx, rvy, px, py, vx, vy, mask, self.sfm,
-                                  self.sfm.work_people_epsilon if work_too else None)
+                                  self.sfm.work_people_epsilon if work_too else None, people_first)
 
     def _step_impl(self, x: Tensor, y: Tensor, th: Tensor, v: Tensor, w: Tensor, vc: Tensor, wc: Tensor,
                    px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, rfx: Tensor, rfy: Tensor, gx: Tensor,
@@ -258,7 +258,9 @@ class SFWPlanner:
                    ) -> tuple[Tensor, ...]:
         """One rollout step of every candidate [B,K]: move the people (``predict``: per candidate, under
         the robot's force ``rf`` from the start of the step), ramp the velocity toward the sample under
-        the acceleration limits, integrate the unicycle, then score the new state.
+        the acceleration limits, integrate the unicycle, then score the new state. With ``predict`` the
+        people (and ``rf``, ``gx``, ``gy``, ``mask``, ``moving``, ``radius``) are people-first [P,B,K] (or
+        [P,B,1]); without, the shared [B,1,P].
 
         Returns the new robot state (x, y, th, v, w), people state (px, py, vx, vy), the robot's force on
         the people at the new state (the next step's ``rf``), and the step's normalised costmap cost,
@@ -269,12 +271,10 @@ class SFWPlanner:
         cfg, dt = self.cfg, self.dt
         rr = float(cfg.robot_radius)
         av, aw = float(cfg.max_trans_acc) * dt, float(cfg.max_rot_acc) * dt
+        pd = 0 if predict else -1  # the people's dimension
         if predict:
-            # the pedestrian pairs along the candidates when compiled (the kernel's vectors then load whole
-            # rows: 1.1-1.2x the planner at 16-1024 rows), along the pairs in eager mode (its separate ops pay
-            # for the transposes: 0.8x at 256 rows); the same numbers either way
             px, py, vx, vy = self.people_step(px, py, vx, vy, gx, gy, mask, rfx, rfy, pairs, moving, pair_valid,
-                                              pairs_outer=bool(cfg.compile))
+                                              people_first=True)
         v = v + (vc - v).clamp(-av, av)
         w = w + (wc - w).clamp(-aw, aw)
         mid = th + 0.5 * w * dt  # midpoint unicycle, as the simulator integrates
@@ -290,17 +290,17 @@ class SFWPlanner:
             cost = laser_cost if mode == "laser" else torch.maximum(laser_cost, static_cost)
         # off the map the clearance is 0, so the wall test also rejects leaving the map
         ok = torch.isfinite(cost) & (clearance >= self.wall_reach)
-        hit = person_contact(x, y, px, py, rr, radius, self.person_reach, mask)
-        ok = ok & ~hit.any(-1)
+        hit = person_contact(x, y, px, py, rr, radius, self.person_reach, mask, predict)
+        ok = ok & ~hit.any(pd)
         work = torch.zeros_like(x)
         if predict or social:
             rvx, rvy = v * torch.cos(th), v * torch.sin(th)
-            rfx, rfy, wx, wy = self.robot_people_forces(x, y, rvx, rvy, px, py, vx, vy, mask, social)
+            rfx, rfy, wx, wy = self.robot_people_forces(x, y, rvx, rvy, px, py, vx, vy, mask, social, predict)
             if social:
-                sx, sy = -rfx.sum(-1), -rfy.sum(-1)  # on the robot: the negation, summed over people
+                sx, sy = -rfx.sum(pd), -rfy.sum(pd)  # on the robot: the negation, summed over people
                 ox, oy = obstacle_force_xy(x, y, rr, ptx, pty, pts_mask, self.sfm)
                 work = (torch.sqrt(sx * sx + sy * sy) + torch.sqrt(ox * ox + oy * oy)
-                        + torch.sqrt(wx * wx + wy * wy).sum(-1))
+                        + torch.sqrt(wx * wx + wy * wy).sum(pd))
         return x, y, th, v, w, px, py, vx, vy, rfx, rfy, cost, ok, work
 
     def approach_command(self, inp: PlannerInput) -> Tensor:
@@ -352,8 +352,14 @@ class SFWPlanner:
         x0, y0, th0, v0 = x[:, :1], y[:, :1], th[:, :1], v[:, :1]
         rfx, rfy, _, _ = self.robot_people_forces(x0, y0, v0 * torch.cos(th0), v0 * torch.sin(th0), px, py, vx, vy,
                                                   mask, False)
-        if exact:  # per-candidate people from the start: one layout, so one compiled graph for every step
-            px, py, vx, vy, rfx, rfy = (t.expand(b, k, t.shape[-1]).contiguous() for t in (px, py, vx, vy, rfx, rfy))
+        if exact:
+            # per-candidate people from the start, people-first [P,B,K]: one layout, so one compiled graph for
+            # every step; each pair's operands are whole [B,K] slabs and the pairs add up in one wide matmul
+            n = px.shape[-1]
+            px, py, vx, vy, rfx, rfy = (t.permute(2, 0, 1).expand(n, b, k).contiguous()
+                                        for t in (px, py, vx, vy, rfx, rfy))
+            gx, gy, mask, moving, radius, pair_valid = (t.permute(2, 0, 1) for t in (gx, gy, mask, moving, radius,
+                                                                                    pair_valid))
         else:  # cheap: one prediction per row, the robot keeping its current velocity
             seq = self._cheap_prediction(inp, px, py, vx, vy, gx, gy, mask, moving, rfx, rfy, pairs, pair_valid)
             rf0 = rfx, rfy
@@ -373,7 +379,8 @@ class SFWPlanner:
             work_sum = work_sum + work
             if trajectories:
                 xy.append(torch.stack((x, y), -1))
-                people.append(torch.stack((px.expand(b, k, px.shape[-1]), py.expand(b, k, py.shape[-1])), -1))
+                qx, qy = (px.permute(1, 2, 0), py.permute(1, 2, 0)) if exact else (px, py)
+                people.append(torch.stack((qx.expand(b, k, qx.shape[-1]), qy.expand(b, k, qy.shape[-1])), -1))
         d = inp.waypoint.unsqueeze(1) - torch.stack((x, y), -1)
         c_d = (d * d).sum(-1)
         c_h = wrap_angle(torch.atan2(d[..., 1], d[..., 0]) - th).abs() / math.pi

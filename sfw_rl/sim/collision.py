@@ -13,10 +13,12 @@ from torch import Tensor
 
 
 def person_contact(x: Tensor, y: Tensor, px: Tensor, py: Tensor, robot_radius: float, person_radius: Tensor,
-                   margin: float, mask: Tensor) -> Tensor:
-    """Robot at (x, y) [...] against people (px, py) [...,P]: True [...,P] where the gap (centre distance
-    minus both radii) is below ``margin`` and the person is valid (``mask``)."""
-    dx, dy = x.unsqueeze(-1) - px, y.unsqueeze(-1) - py
+                   margin: float, mask: Tensor, people_first: bool = False) -> Tensor:
+    """Robot at (x, y) [...] against people (px, py) [...,P] ([P, ...] with ``people_first``): True, in the
+    people's layout, where the gap (centre distance minus both radii) is below ``margin`` and the person is
+    valid (``mask``)."""
+    d = 0 if people_first else -1
+    dx, dy = x.unsqueeze(d) - px, y.unsqueeze(d) - py
     gap = torch.sqrt(dx * dx + dy * dy) - (robot_radius + person_radius)
     return (gap < margin) & mask
 

@@ -138,27 +138,25 @@ def upper_pairs(n: int, device: torch.device | str = "cpu") -> tuple[Tensor, Ten
 
 def mutual_social_force(px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, mask: Tensor, p: SFMParams,
                         pairs: tuple[Tensor, Tensor, Tensor] | None = None, pair_valid: Tensor | None = None,
-                        pairs_outer: bool = False) -> tuple[Tensor, Tensor]:
-    """Sum of the social forces (fx, fy) [...,N] on each agent from the other valid agents (``mask``).
+                        agents_first: bool = False) -> tuple[Tensor, Tensor]:
+    """Sum of the social forces (fx, fy) on each agent from the other valid agents (``mask``), in the layout
+    of the inputs: [..., N], or [N, ...] with ``agents_first``.
 
     Each unordered pair is evaluated once (the force is antisymmetric, see :func:`social_geometry`):
-    N(N-1)/2 evaluations instead of N^2, accumulated with one small matmul. ``pair_valid`` [..., N(N-1)/2]
-    (0/1 floats, :func:`pair_validity`) replaces the per-pair gather of ``mask`` where the caller steps the
-    same people many times: compiled for a CPU, gathering bools costs an element-by-element conversion.
+    N(N-1)/2 evaluations instead of N^2, accumulated with one small matmul. ``pair_valid`` (0/1 floats,
+    :func:`pair_validity`, the pairs where the agents are) replaces the per-pair gather of ``mask`` where
+    the caller steps the same people many times: compiled for a CPU, gathering bools costs an
+    element-by-element conversion.
 
-    ``pairs_outer`` (inputs [..., K, N] with K wider than the pairs, the planner's candidates): the pair
-    formulas run on [..., Q, K] copies, so a compiled kernel's vectors run along K and every operand of a
-    pair is a contiguous row instead of a gather through the pair indices (1.2x on this function at 16 x 44
-    rows, AMD EPYC, one thread). The forces come back to [..., K, Q] before the same matmul: the same
-    numbers either way.
+    ``agents_first`` (the planner's people [P, B, K] of B rows x K candidates): each operand of a pair is a
+    whole contiguous [B, K] slab, so a compiled kernel runs one flat vector loop over the pairs' formulas, and
+    the accumulation is one wide matmul ([N, Q] x [Q, B K]) instead of B K skinny ones.
     """
-    n = px.shape[-1]
+    dim = 0 if agents_first else -1
+    n = px.shape[dim]
     if n < 2:
         return torch.zeros_like(px), torch.zeros_like(py)
     i, j, incidence = pairs if pairs is not None else upper_pairs(n, px.device)
-    dim = -2 if pairs_outer else -1
-    if pairs_outer:
-        px, py, vx, vy = (t.transpose(-1, -2).contiguous() for t in (px, py, vx, vy))
 
     def pick(t: Tensor, idx: Tensor) -> Tensor:
         return torch.index_select(t, dim, idx)
@@ -166,22 +164,27 @@ def mutual_social_force(px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, mask: Te
     geometry = social_geometry(pick(px, j) - pick(px, i), pick(py, j) - pick(py, i),
                                pick(vx, i) - pick(vx, j), pick(vy, i) - pick(vy, j), p)
     fx, fy = social_force_from_geometry(geometry, p, p.epsilon)
-    if pairs_outer:
-        fx, fy = fx.transpose(-1, -2).contiguous(), fy.transpose(-1, -2).contiguous()
     if pair_valid is None:
-        pair_valid = pair_validity(mask, (i, j, incidence), fx.dtype)
+        pair_valid = pair_validity(mask, (i, j, incidence), fx.dtype, agents_first)
     both = pair_valid > 0
     zero = torch.zeros_like(fx)
     fx, fy = torch.where(both, fx, zero), torch.where(both, fy, zero)
     inc = incidence if incidence.dtype == px.dtype else incidence.to(px.dtype)
+    if agents_first:  # [Q, ...] -> [N, ...]
+        inc_t = inc.t()
+        return ((inc_t @ fx.reshape(fx.shape[0], -1)).view(n, *fx.shape[1:]),
+                (inc_t @ fy.reshape(fy.shape[0], -1)).view(n, *fy.shape[1:]))
     return fx @ inc, fy @ inc
 
 
-def pair_validity(mask: Tensor, pairs: tuple[Tensor, Tensor, Tensor], dtype: torch.dtype) -> Tensor:
-    """Whether both agents of each pair of :func:`upper_pairs` are valid, [..., N(N-1)/2], as 0/1 ``dtype``
-    (``mutual_social_force``'s ``pair_valid``)."""
+def pair_validity(mask: Tensor, pairs: tuple[Tensor, Tensor, Tensor], dtype: torch.dtype,
+                  agents_first: bool = False) -> Tensor:
+    """Whether both agents of each pair of :func:`upper_pairs` are valid, as 0/1 ``dtype``
+    (``mutual_social_force``'s ``pair_valid``): [..., N] -> [..., N(N-1)/2], or [N, ...] -> [N(N-1)/2, ...]
+    with ``agents_first``."""
     i, j, _ = pairs
-    return (torch.index_select(mask, -1, i) & torch.index_select(mask, -1, j)).to(dtype)
+    dim = 0 if agents_first else -1
+    return (torch.index_select(mask, dim, i) & torch.index_select(mask, dim, j)).to(dtype)
 
 
 def obstacle_force_xy(x: Tensor, y: Tensor, radius: Tensor | float, ptx: Tensor, pty: Tensor,
@@ -241,14 +244,15 @@ def social_work(robot_social: Tensor, robot_obstacle: Tensor, people_from_robot:
 
 
 def robot_on_people_xy(x: Tensor, y: Tensor, rvx: Tensor, rvy: Tensor, px: Tensor, py: Tensor, vx: Tensor,
-                       vy: Tensor, mask: Tensor, p: SFMParams, work_epsilon: float | None = None
-                       ) -> tuple[Tensor, Tensor, Tensor | None, Tensor | None]:
-    """Social force of the robot at (x, y) [...] with world velocity (rvx, rvy) on each person [...,P],
-    zero where ``mask`` is False, from one geometry: (fx, fy) with the side preference ``p.epsilon`` (the
-    robot itself feels exactly the negation, see :func:`social_geometry`) and, if ``work_epsilon`` is
-    given, (wx, wy) with that epsilon (the social work's force on people)."""
-    geometry = social_geometry(x.unsqueeze(-1) - px, y.unsqueeze(-1) - py, vx - rvx.unsqueeze(-1),
-                               vy - rvy.unsqueeze(-1), p)
+                       vy: Tensor, mask: Tensor, p: SFMParams, work_epsilon: float | None = None,
+                       people_first: bool = False) -> tuple[Tensor, Tensor, Tensor | None, Tensor | None]:
+    """Social force of the robot at (x, y) [...] with world velocity (rvx, rvy) on each person [...,P]
+    ([P, ...] with ``people_first``), zero where ``mask`` is False, from one geometry: (fx, fy) with the side
+    preference ``p.epsilon`` (the robot itself feels exactly the negation, see :func:`social_geometry`) and,
+    if ``work_epsilon`` is given, (wx, wy) with that epsilon (the social work's force on people)."""
+    d = 0 if people_first else -1
+    geometry = social_geometry(x.unsqueeze(d) - px, y.unsqueeze(d) - py, vx - rvx.unsqueeze(d),
+                               vy - rvy.unsqueeze(d), p)
     zero = torch.zeros_like(geometry[0])
     fx, fy = social_force_from_geometry(geometry, p, p.epsilon)
     fx, fy = torch.where(mask, fx, zero), torch.where(mask, fy, zero)
