@@ -294,6 +294,25 @@ def test_compiled_planner_matches_eager(default_wt, prediction):
 
 
 @pytest.mark.integration
+def test_compiled_exact_rollout_is_one_graph(default_wt):
+    """Every step of the compiled exact rollout sees its inputs in the same layout, so one graph serves all
+    ten steps and other batch sizes and people counts (a permuted operand once lent its strides to the first
+    step's outputs, and the second step compiled a graph of its own: ~40 s more start-up per process)."""
+    from torch._dynamo.utils import counters
+
+    # the static costmap (no laser costmap graph) and constants no other test compiles: only the step's graphs
+    cfg = PlannerConfig(compile=True, costmap="static", people_velocity=0.55)
+    planner = SFWPlanner(cfg, default_wt)
+    before = counters["stats"]["unique_graphs"]
+    planner.plan(random_inputs(default_wt, 16, 4, cfg, seed=51, min_people=4, near_goal_fraction=0.0),
+                 random_weights(16, seed=52))
+    assert counters["stats"]["unique_graphs"] - before == 1
+    planner.plan(random_inputs(default_wt, 40, 7, cfg, seed=53, min_people=2, near_goal_fraction=0.0),
+                 random_weights(40, seed=54))
+    assert counters["stats"]["unique_graphs"] - before == 1
+
+
+@pytest.mark.integration
 def test_compiled_planner_compiles_per_config_not_per_world(default_wt):
     """The compiled step bakes the planner config's floats in (``sfw_rl.compiling``) but takes the map's
     placement as tensors: a second world reuses the graph, while a config with other constants gets a graph

@@ -358,8 +358,10 @@ class SFWPlanner:
             n = px.shape[-1]
             px, py, vx, vy, rfx, rfy = (t.permute(2, 0, 1).expand(n, b, k).contiguous()
                                         for t in (px, py, vx, vy, rfx, rfy))
-            gx, gy, mask, moving, radius, pair_valid = (t.permute(2, 0, 1) for t in (gx, gy, mask, moving, radius,
-                                                                                    pair_valid))
+            # contiguous: a permuted operand would lend its strides to the step's outputs, and the next step's
+            # inputs would then need a graph of their own
+            gx, gy, mask, moving, radius, pair_valid = (t.permute(2, 0, 1).contiguous()
+                                                        for t in (gx, gy, mask, moving, radius, pair_valid))
         else:  # cheap: one prediction per row, the robot keeping its current velocity
             seq = self._cheap_prediction(inp, px, py, vx, vy, gx, gy, mask, moving, rfx, rfy, pairs, pair_valid)
             rf0 = rfx, rfy
