@@ -297,7 +297,8 @@ def test_compiled_planner_matches_eager(default_wt, prediction):
 def test_compiled_exact_rollout_is_one_graph(default_wt):
     """Every step of the compiled exact rollout sees its inputs in the same layout, so one graph serves all
     ten steps and other batch sizes and people counts (a permuted operand once lent its strides to the first
-    step's outputs, and the second step compiled a graph of its own: ~40 s more start-up per process)."""
+    step's outputs, and the second step compiled a graph of its own: ~40 s more start-up per process), one
+    row included (planned twice; as an expanded view its zero strides once compiled another graph)."""
     from torch._dynamo.utils import counters
 
     # the static costmap (no laser costmap graph) and constants no other test compiles: only the step's graphs
@@ -310,6 +311,12 @@ def test_compiled_exact_rollout_is_one_graph(default_wt):
     planner.plan(random_inputs(default_wt, 40, 7, cfg, seed=53, min_people=2, near_goal_fraction=0.0),
                  random_weights(40, seed=54))
     assert counters["stats"]["unique_graphs"] - before == 1
+    one = random_inputs(default_wt, 1, 3, cfg, seed=55, min_people=3, near_goal_fraction=0.0)
+    w = random_weights(1, seed=56)
+    out = planner.plan(one, w)
+    assert counters["stats"]["unique_graphs"] - before == 1
+    eager = SFWPlanner(replace(cfg, compile=False), default_wt).plan(one, w)
+    assert torch.equal(out.chosen, eager.chosen) and torch.equal(out.valid, eager.valid)
 
 
 @pytest.mark.integration

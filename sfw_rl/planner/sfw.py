@@ -461,9 +461,10 @@ class SFWPlanner:
         weights = torch.as_tensor(weights).to(self.device, self.dtype)
         check_weights(weights, inp.batch_size)
         if self.cfg.compile and inp.batch_size == 1:
-            # a compiled step specialises on size-1 dims: plan the row twice rather than compile again
+            # a compiled step specialises on size-1 dims: plan the row twice rather than compile again; as a
+            # real copy, since an expanded row's zero stride would fail the graph's stride guards all the same
             def twice(t: Tensor | None) -> Tensor | None:
-                return None if t is None else t.expand(2, *t.shape[1:])
+                return None if t is None else t.expand(2, *t.shape[1:]).contiguous()
 
             two = PlannerInput(**{f.name: twice(getattr(inp, f.name)) for f in fields(PlannerInput)})
             out = self._decide(two, weights.expand(2, 5), trajectories)
