@@ -4,7 +4,7 @@ compile-time constants.
 By default dynamo treats every Python float it reads (``self.cfg.robot_radius``, an SFM constant,
 ``math.pi``) as a graph input and wraps it in a fresh 0-d tensor on every call: ~30 of them per planner
 rollout step, ~0.15 ms a call, 10-25% of a compiled planning cycle at the 16-64 rows of a collector worker
-or an evaluation (README "Benchmarks"). Specialised, they are baked into the kernel, and the outputs are
+or an evaluation (docs/benchmark-log.md, 2026-12-18). Specialised, they are baked into the kernel, and the outputs are
 bit-identical (tests/test_planner.py). The price is one graph per distinct set of values: a process that
 plans with several planner configs compiles once for each (~15 s from inductor's cache), which is why what
 differs from world to world (the map's origin, resolution and bounds) reaches the planner's graphs as

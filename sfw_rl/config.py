@@ -38,7 +38,7 @@ class TrainingEvalConfig:
     at_start: bool = True
     # torch threads while it runs; 0 = the training process's own (learner_threads). The collector workers
     # wait during an evaluation, so on a quiet machine it may use every core: 2 threads take ~25% less wall
-    # time on 2 cores, same metrics (README "Benchmarks"); on shared cores extra threads can stall
+    # time on 2 cores, same metrics (docs/benchmark-log.md, 2026-12-18); on shared cores extra threads can stall
     threads: int = 0
     # run the periodic evaluations in a process of their own on a snapshot of the actor, so the learner never
     # waits for them (sfw_rl/runs/background_eval.py): same metrics, logged at the snapshot's frames a few

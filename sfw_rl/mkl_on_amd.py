@@ -4,7 +4,7 @@ torch's CPU wheels do their float32 matmuls in Intel MKL, and MKL picks its kern
 ``mkl_serv_intel_cpu_true()`` whether the CPU is an Intel one. On AMD the answer is no, and MKL runs
 slower generic kernels even where the CPU has AVX2 and FMA: on a Zen 2 EPYC the SAC update's
 [2, 256, 256] matmul makes 64 GFLOP/s on one thread instead of 79, and the update at batch 256 runs 49
-updates/s instead of 63 (README "Benchmarks").
+updates/s instead of 63 (docs/benchmark-log.md, 2026-12-17).
 
 A one-line shared library that defines ``mkl_serv_intel_cpu_true`` to return 1, loaded into the process's
 global symbol scope *before* torch, answers yes; MKL then picks its kernels from the CPU's instruction

@@ -8,9 +8,9 @@ name: sac_ratio1
 agent:
   updates_per_batch: 256  # = collector.frames_per_batch: ratio 1
   # the compiled update: 1.1x eager's updates/s at batch 256 on the 2-core AMD VM (66 vs 74 min projected,
-  # README "Benchmarks"); ~5-30 s of compilation once
+  # docs/benchmark-log.md, 2026-12-17); ~5-30 s of compilation once
   compile: true
 collector: {kind: multi_async, workers: 1, frames_per_batch: 256, total_frames: 300000}
 # the evaluations in a process of their own, one thread, in the collector's idle time: the learner never
-# waits for them (40k-frame runs, three pairs: 56-82 s shorter, README "Benchmarks"); same metrics
+# waits for them (40k-frame runs, three pairs: 56-82 s shorter, docs/benchmark-log.md); same metrics
 evaluation: {background: true, threads: 1}

@@ -63,7 +63,7 @@ class AgentConfig:
     # critic with a bounded gradient instead of one 400x the typical step's)
     critic_loss: str = "l2"
     # sac: dtype of the hidden layers' matmuls in the update (float32 master weights either way):
-    # "bfloat16" is ~1.2x the updates/s at batch 256 on a CPU with AMX, slower at batch 32 (README "Benchmarks")
+    # "bfloat16" is ~1.2x the updates/s at batch 256 on a CPU with AMX, slower at batch 32 (docs/benchmark-log.md)
     matmul_dtype: str = "float32"
     reward_scale: float = 1.0  # sac: rewards are multiplied by this in the TD target only (not in the logs)
     n_steps: int = 1  # sac, td3: n-step returns (TorchRL MultiStep on the collected batches); 1 = one-step TD
