@@ -15,7 +15,6 @@ from __future__ import annotations
 import copy
 import functools
 import json
-import multiprocessing as mp
 import shutil
 import signal
 import sys
@@ -49,6 +48,7 @@ from sfw_rl.runs.held_out import (
     held_out,
 )
 from sfw_rl.runs.logging_utils import make_logger
+from sfw_rl.runs.workers import start_worker_server, use_worker_start_method
 from sfw_rl.worlds.generator import resolve_scenarios
 
 register()
@@ -70,16 +70,6 @@ def train_parts(cfg: TrainConfig) -> EnvParts:
                     reward=cfg.reward, weights=cfg.weights, seed=cfg.seed)
 
 
-def use_spawn() -> None:
-    """Start collector and ParallelEnv workers with ``spawn``, TorchRL's own default.
-
-    ``torch.compile`` fixes the global start method to ``fork`` the first time it compiles (the planner
-    in the main process does, for the baseline evaluation); a forked worker inherits inductor's compile
-    pool without its threads and hangs for ever on its first compilation. Spawned workers start clean."""
-    if mp.get_start_method(allow_none=True) != "spawn":
-        mp.set_start_method("spawn", force=True)
-
-
 def learner_threads(cfg: TrainConfig) -> int:
     """Torch threads of the training process (learner, evaluations): ``learner_threads``, else ``threads``;
     0 = torch's default."""
@@ -89,7 +79,7 @@ def learner_threads(cfg: TrainConfig) -> int:
 def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int):
     kind = cfg.collector.kind
     if kind != "single":
-        use_spawn()
+        use_worker_start_method()  # workers fork from the project's fork server (sfw_rl/runs/workers.py)
     common = dict(frames_per_batch=cfg.collector.frames_per_batch, total_frames=total_frames,
                   device=cfg.device)
     if kind == "single":
@@ -381,6 +371,8 @@ class Trainer:
         if remaining <= 0:
             print(f"nothing to do: {self.frames} frames already trained")
             return {}
+        if cfg.collector.kind != "single" or cfg.evaluation.background:
+            start_worker_server()  # its imports run beside the evaluations before the loop
         if cfg.evaluation.background:
             spec = self.action_spec.space
             self.background = BackgroundEvaluator(cfg, self.run_dir, self.obs_size, spec.low, spec.high)

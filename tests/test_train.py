@@ -93,18 +93,32 @@ def test_wrong_type_fails_with_the_key(tmp_path):
     assert r.returncode != 0 and "agent.lr" in r.stderr
 
 
-def test_collector_workers_spawn_even_after_torch_compile():
-    """torch.compile fixes the start method to fork; forked collector workers would inherit inductor's
-    compile pool without its threads and hang on their first compilation, so workers are spawned."""
+def _compile_in_worker(results) -> None:
+    """A worker's first compilation (what a collector worker's compiled planner does)."""
+    import torch
+
+    results.put(torch.compile(lambda x: x * 2 + 1)(torch.ones(3)).tolist())
+
+
+def test_workers_fork_from_a_clean_server_even_after_torch_compile():
+    """torch.compile sets the global start method to fork; a worker forked from this (compiled, threaded)
+    process would inherit inductor's compile pool without its threads and hang on its first compilation.
+    Workers come from the fork server instead, which never compiled, and compile there."""
     import multiprocessing as mp
 
     import torch
 
-    from sfw_rl.train import use_spawn
+    from sfw_rl.runs.workers import use_worker_start_method, worker_context
 
     torch.compile(lambda x: x * 2 + 1, dynamic=True)(torch.ones(3))
-    use_spawn()
-    assert mp.get_start_method() == "spawn"
+    assert use_worker_start_method() == "forkserver" == mp.get_start_method()
+    ctx = worker_context()
+    results = ctx.Queue()
+    proc = ctx.Process(target=_compile_in_worker, args=(results,))
+    proc.start()
+    proc.join(timeout=600)
+    assert proc.exitcode == 0
+    assert results.get(timeout=5) == [3.0, 3.0, 3.0]
 
 
 def test_status_line_without_a_progress_bar():

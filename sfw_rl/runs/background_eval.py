@@ -29,6 +29,7 @@ from pathlib import Path
 import torch
 
 from sfw_rl.config import TrainConfig
+from sfw_rl.runs.workers import worker_context
 
 
 @dataclass
@@ -91,14 +92,14 @@ class BackgroundEvalError(RuntimeError):
 
 
 class BackgroundEvaluator:
-    """A spawned worker process that runs :class:`EvalTask` s in order (see the module's docstring).
+    """A worker process that runs :class:`EvalTask` s in order (see the module's docstring).
 
     ``submit`` never blocks; ``poll`` returns the tasks finished so far with their metrics; ``wait``
     blocks until every submitted task has finished; ``pending`` lists those still in flight, oldest
     first. ``close`` stops the worker (at once with ``kill=True``)."""
 
     def __init__(self, cfg: TrainConfig, run_dir: Path, obs_size: int, low: torch.Tensor, high: torch.Tensor):
-        ctx = mp.get_context("spawn")
+        ctx = worker_context()  # forked from the project's fork server (sfw_rl/runs/workers.py)
         self._tasks: mp.Queue = ctx.Queue()
         self._results: mp.Queue = ctx.Queue()
         self._proc = ctx.Process(target=_serve, name="sfw_rl-eval", daemon=True,
