@@ -54,7 +54,30 @@ _hypothesis_profiles()
 def pytest_configure(config):
     import os
 
+    _session_scenario_cache(config)
     if os.environ.get("CI") or os.environ.get("HYPOTHESIS_PROFILE") == "explore":
         return
     if getattr(config.option, "hypothesis_seed", "unset") is None:
         config.option.hypothesis_seed = HYPOTHESIS_SEED
+
+
+def _session_scenario_cache(config) -> None:
+    """Generated scenario sets (sfw_rl/worlds/scenario_cache.py) go to a folder of this test session's own,
+    shared by its xdist workers and the apps the tests start, and removed at the end: a run never reads a
+    set an earlier run (or the user's trainings) left behind."""
+    import os
+    import tempfile
+
+    if hasattr(config, "workerinput"):  # an xdist worker: the controller has set it already
+        return
+    path = tempfile.mkdtemp(prefix="sfw_rl-test-scenarios-")
+    os.environ["SFW_RL_CACHE_DIR"] = path
+    config._sfw_rl_scenario_cache = path
+
+
+def pytest_unconfigure(config):
+    import shutil
+
+    path = getattr(config, "_sfw_rl_scenario_cache", None)
+    if path:
+        shutil.rmtree(path, ignore_errors=True)

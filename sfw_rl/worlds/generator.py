@@ -42,6 +42,7 @@ from sfw_rl.sim.world import (
 
 from .config import PATTERNS, GeneratorConfig, ScenarioConfig
 from .crowd import CrowdGenerator
+from .scenario_cache import cached_scenarios
 
 # The paper's twelve test episodes: 1-6 in its training world, 7-12 in the unseen one.
 PAPER_EPISODES: tuple[tuple[str, str], ...] = tuple(
@@ -695,8 +696,9 @@ def resolve_scenarios(cfg: ScenarioConfig | DictConfig | dict[str, Any],
     cfg = scenario_config(cfg)
     if cfg.source == "generator":
         world = _load(cfg.world, robot_radius)
-        gen = ScenarioGenerator(world, cfg.generator, robot_radius)
-        scenarios = gen.sample(cfg.num_scenarios, cfg.seed)
+        scenarios = cached_scenarios(  # generated once, then read from disk (sfw_rl/worlds/scenario_cache.py)
+            world, cfg.generator, robot_radius, cfg.num_scenarios, cfg.seed,
+            lambda: ScenarioGenerator(world, cfg.generator, robot_radius).sample(cfg.num_scenarios, cfg.seed))
         if cfg.include_world_scenarios:
             scenarios += [s for name, s in world.scenarios.items() if name not in cfg.generator.holdout]
         return [(world, scenarios)]

@@ -1,0 +1,126 @@
+"""Generated scenario sets kept on disk, so a process never generates a set it (or an earlier run) already
+made.
+
+Why: one generated scenario costs ~50-90 ms of one core (A* paths, clearance checks, the people's routes),
+so ``scenario=train``'s 1,000 scenarios took about a minute at every start of ``sac_default`` or
+``sac_ratio1``, and the 64 of the validation set several seconds in every process that evaluates (the
+trainer, its background evaluator, ``evaluate``). A set is a pure function of the world, the generator's
+config, the robot radius, the seed and the count, and of the code that generates it; the file's name hashes
+all of them (the code as the source of ``sfw_rl/sim`` and ``sfw_rl/worlds`` plus numpy's and torch's
+versions), so a change to any of them generates afresh instead of reading a stale set.
+
+Files are JSON (floats written with ``repr``, so they read back bit for bit; nothing in them is executed)
+under ``$SFW_RL_CACHE_DIR``, else ``$XDG_CACHE_HOME/sfw_rl`` or ``~/.cache/sfw_rl``, in ``scenarios/``;
+written to a temporary name and renamed, so processes starting together never read half a file.
+``SFW_RL_SCENARIO_CACHE=0`` turns the cache off. A file that cannot be read is generated again and replaced
+(with a warning); a cache directory that cannot be written leaves the set uncached.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import tempfile
+import warnings
+from collections.abc import Callable
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sfw_rl.sim.world import PedestrianSpec, Randomisation, Scenario, World
+
+FORMAT = 1  # bumped when the file layout changes
+_PACKAGE = Path(__file__).resolve().parents[1]
+_CODE_DIRS = ("sim", "worlds")  # everything generation runs (geometry, distance field, A*, the generator)
+
+
+def cache_dir() -> Path:
+    """Where generated sets are kept (see the module docstring)."""
+    if os.environ.get("SFW_RL_CACHE_DIR"):
+        return Path(os.environ["SFW_RL_CACHE_DIR"]) / "scenarios"
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "sfw_rl" / "scenarios"
+
+
+def enabled() -> bool:
+    return os.environ.get("SFW_RL_SCENARIO_CACHE", "1") != "0"
+
+
+@lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """A hash of the generating code's source and of the numeric libraries it runs on."""
+    import torch
+
+    h = hashlib.sha256(f"{FORMAT} numpy {np.__version__} torch {torch.__version__}".encode())
+    for d in _CODE_DIRS:
+        for path in sorted((_PACKAGE / d).rglob("*.py")):
+            h.update(str(path.relative_to(_PACKAGE)).encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def _array_key(a: np.ndarray) -> str:
+    a = np.ascontiguousarray(a)
+    return f"{a.dtype}{a.shape}{hashlib.sha256(a.tobytes()).hexdigest()}"
+
+
+def set_key(world: World, generator_cfg: Any, robot_radius: float, n: int, seed: int) -> str:
+    """The file name's hash: the world's geometry and scenarios (held-out ones steer the generator), the
+    generator's config, the robot radius, the count, the seed and :func:`code_fingerprint`."""
+    parts = [code_fingerprint(), world.name, repr(tuple(map(float, world.bounds))),
+             *(_array_key(a) for a in (world.segments, world.circles, world.boxes, world.segment_group)),
+             repr(sorted(world.scenarios.items())), repr(dataclasses.asdict(generator_cfg)),
+             repr(float(robot_radius)), str(int(n)), str(int(seed))]
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()[:24]
+
+
+def scenario_to_json(s: Scenario) -> dict:
+    return dataclasses.asdict(s)
+
+
+def scenario_from_json(d: dict) -> Scenario:
+    """The inverse of :func:`scenario_to_json` (tuples where the dataclasses hold tuples)."""
+    peds = tuple(PedestrianSpec(**{**p, "start": tuple(p["start"]),
+                                   "waypoints": tuple(tuple(w) for w in p["waypoints"])})
+                 for p in d["pedestrians"])
+    rz = d["randomisation"]
+    return Scenario(name=d["name"], description=d["description"], start=tuple(d["start"]), goal=tuple(d["goal"]),
+                    pedestrians=peds, randomisation=Randomisation(**{**rz, "speed_scale": tuple(rz["speed_scale"])}),
+                    time_limit=d["time_limit"])
+
+
+def cached_scenarios(world: World, generator_cfg: Any, robot_radius: float, n: int, seed: int,
+                     generate: Callable[[], list[Scenario]]) -> list[Scenario]:
+    """The set ``generate()`` makes, read from the cache when an identical set was made before (see the
+    module docstring), else generated and stored."""
+    if not enabled():
+        return generate()
+    path = cache_dir() / f"{world.name}-{n}-{seed}-{set_key(world, generator_cfg, robot_radius, n, seed)}.json"
+    if path.is_file():
+        try:
+            data = json.loads(path.read_text())
+            scenarios = [scenario_from_json(d) for d in data["scenarios"]]
+            if len(scenarios) == n:
+                return scenarios
+            raise ValueError(f"{len(scenarios)} scenarios, expected {n}")
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            warnings.warn(f"{path}: unreadable cached scenario set ({e}); generating it again", RuntimeWarning,
+                          stacklevel=2)
+    scenarios = generate()
+    text = json.dumps({"format": FORMAT, "world": world.name, "n": n, "seed": seed,
+                       "scenarios": [scenario_to_json(s) for s in scenarios]})
+    tmp = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile("w", dir=path.parent, suffix=".tmp", delete=False) as f:
+            tmp = f.name
+            f.write(text)
+        os.replace(tmp, path)
+    except OSError:  # a read-only or full cache directory: the set is simply not kept
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
+    return scenarios

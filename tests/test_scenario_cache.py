@@ -1,0 +1,102 @@
+"""Generated scenario sets on disk (sfw_rl/worlds/scenario_cache.py): bit-exact round trips, a key that
+changes with every input that shapes a set, and bad files or folders that never break a run."""
+
+from __future__ import annotations
+
+import json
+import warnings
+from dataclasses import replace
+
+import pytest
+
+from sfw_rl.sim.world import load_world
+from sfw_rl.worlds import GeneratorConfig, ScenarioConfig, ScenarioGenerator, resolve_scenarios, scenario_cache
+from sfw_rl.worlds.scenario_cache import scenario_from_json, scenario_to_json, set_key
+
+CFG = ScenarioConfig(num_scenarios=12, seed=3, include_world_scenarios=False)
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("SFW_RL_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv("SFW_RL_SCENARIO_CACHE", raising=False)
+    return tmp_path / "scenarios"
+
+
+@pytest.fixture(scope="module")
+def world():
+    return load_world("paper_train")
+
+
+def test_json_round_trip_is_exact(world):
+    scenarios = ScenarioGenerator(world).sample(12, seed=3)
+    assert any(s.pedestrians for s in scenarios)
+    back = [scenario_from_json(json.loads(json.dumps(scenario_to_json(s)))) for s in scenarios]
+    assert back == scenarios  # every float, tuple and field as generated
+
+
+def test_second_resolve_reads_the_file_and_generates_nothing(cache, monkeypatch):
+    first = resolve_scenarios(CFG)[0][1]
+    (path,) = cache.glob("paper_train-12-3-*.json")
+
+    def no_generation(*args, **kwargs):
+        raise AssertionError("generated again")
+
+    with monkeypatch.context() as m:
+        m.setattr(ScenarioGenerator, "sample", no_generation)
+        assert resolve_scenarios(CFG)[0][1] == first
+    assert ScenarioGenerator(load_world("paper_train")).sample(12, seed=3) == first  # what the file holds is real
+    assert path.is_file()
+
+
+def test_key_follows_every_input(world):
+    base = set_key(world, GeneratorConfig(), 0.35, 12, 3)
+    assert set_key(load_world("paper_train"), GeneratorConfig(), 0.35, 12, 3) == base  # same inputs, same file
+    changed = [set_key(world, GeneratorConfig(), 0.35, 12, 4), set_key(world, GeneratorConfig(), 0.35, 13, 3),
+               set_key(world, GeneratorConfig(), 0.30, 12, 3),
+               set_key(world, GeneratorConfig(max_people=5), 0.35, 12, 3),
+               set_key(replace(world, segments=world.segments + 0.01), GeneratorConfig(), 0.35, 12, 3),
+               set_key(load_world("paper_test"), GeneratorConfig(), 0.35, 12, 3)]
+    assert len({base, *changed}) == 1 + len(changed)
+
+
+def test_an_edit_to_the_generating_code_changes_the_key(world, monkeypatch, tmp_path):
+    import shutil
+
+    base = set_key(world, GeneratorConfig(), 0.35, 12, 3)
+    package = scenario_cache._PACKAGE
+    for d in scenario_cache._CODE_DIRS:  # a copy of the code with one comment added to the A* module
+        shutil.copytree(package / d, tmp_path / d)
+    (tmp_path / "sim" / "path.py").write_text((package / "sim" / "path.py").read_text() + "# edited\n")
+    scenario_cache.code_fingerprint.cache_clear()
+    try:
+        with monkeypatch.context() as m:
+            m.setattr(scenario_cache, "_PACKAGE", tmp_path)
+            assert set_key(world, GeneratorConfig(), 0.35, 12, 3) != base
+    finally:
+        scenario_cache.code_fingerprint.cache_clear()
+    assert set_key(world, GeneratorConfig(), 0.35, 12, 3) == base
+
+
+def test_corrupt_file_is_generated_again_and_replaced(cache):
+    first = resolve_scenarios(CFG)[0][1]
+    (path,) = cache.glob("*.json")
+    path.write_text('{"format": 1, "scenarios": [{"name": ')
+    with pytest.warns(RuntimeWarning, match="unreadable cached scenario set"):
+        again = resolve_scenarios(CFG)[0][1]
+    assert again == first
+    assert len(json.loads(path.read_text())["scenarios"]) == 12
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert resolve_scenarios(CFG)[0][1] == first
+
+
+def test_switched_off_or_unwritable_cache_keeps_nothing_and_still_works(cache, monkeypatch, tmp_path):
+    monkeypatch.setenv("SFW_RL_SCENARIO_CACHE", "0")
+    first = resolve_scenarios(CFG)[0][1]
+    assert not cache.exists()
+    monkeypatch.delenv("SFW_RL_SCENARIO_CACHE")
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    monkeypatch.setenv("SFW_RL_CACHE_DIR", str(blocker))  # scenarios/ cannot be made under a file
+    assert resolve_scenarios(CFG)[0][1] == first
