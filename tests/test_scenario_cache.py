@@ -100,3 +100,12 @@ def test_switched_off_or_unwritable_cache_keeps_nothing_and_still_works(cache, m
     blocker.write_text("not a folder")
     monkeypatch.setenv("SFW_RL_CACHE_DIR", str(blocker))  # scenarios/ cannot be made under a file
     assert resolve_scenarios(CFG)[0][1] == first
+
+
+def test_a_world_name_that_is_no_file_name_still_caches(cache):
+    world = replace(load_world("default"), name="my/odd world")
+    cfg = GeneratorConfig(holdout=[])
+    made = scenario_cache.cached_scenarios(world, cfg, 0.35, 2, 0, lambda: ScenarioGenerator(world, cfg).sample(2, 0))
+    (path,) = cache.glob("*.json")
+    assert path.name.startswith("my_odd_world-2-0-")
+    assert scenario_cache.cached_scenarios(world, cfg, 0.35, 2, 0, lambda: []) == made  # read back, not made

@@ -22,6 +22,7 @@ import dataclasses
 import hashlib
 import json
 import os
+import re
 import tempfile
 import warnings
 from collections.abc import Callable
@@ -99,7 +100,8 @@ def cached_scenarios(world: World, generator_cfg: Any, robot_radius: float, n: i
     module docstring), else generated and stored."""
     if not enabled():
         return generate()
-    path = cache_dir() / f"{world.name}-{n}-{seed}-{set_key(world, generator_cfg, robot_radius, n, seed)}.json"
+    name = re.sub(r"[^A-Za-z0-9_.-]", "_", world.name)  # a world's name, made safe for a file name
+    path = cache_dir() / f"{name}-{n}-{seed}-{set_key(world, generator_cfg, robot_radius, n, seed)}.json"
     if path.is_file():
         try:
             data = json.loads(path.read_text())
