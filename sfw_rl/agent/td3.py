@@ -28,7 +28,7 @@ LOSS_NAMES = ("loss_actor", "loss_qvalue")
 
 
 class UnitToBounds(nn.Module):
-    """[-1, 1] -> [low, high], per weight (a module, so spawned collector workers can pickle it)."""
+    """[-1, 1] -> [low, high], per weight (a module, so collector workers, which receive it pickled, can rebuild it)."""
 
     def __init__(self, low: torch.Tensor, high: torch.Tensor):
         super().__init__()

@@ -13,7 +13,7 @@ from sfw_rl.bench.timing import calls_per_second, device_sync
 class RunCosts:
     """What ``bench train`` measured, per piece, to project a longer run of the same settings."""
 
-    startup_s: float  # set-up and first batch (worker spawn, compilation)
+    startup_s: float  # set-up and first batch (worker start, compilation)
     warmup_frames_per_s: float  # collection alone (warm-up batches, no updates)
     frames_per_s: float  # learning batches: collection and updates together
     update_s: float  # one update of the learner on its own (no collection beside it)
@@ -52,7 +52,7 @@ def bench_train(device: str = "cpu", frames: int = 4096, overrides: tuple[str, .
                 project_frames: int = 0) -> list[dict]:
     """End-to-end training throughput of ``sac_default`` (collector workers, replay, SAC updates) over
     ``frames`` frames: frames/s and updates/s together, between the first batch that learns and the last
-    (warm-up batches, which only collect, apart), and the whole wall time including start-up (worker spawn,
+    (warm-up batches, which only collect, apart), and the whole wall time including start-up (worker start,
     compilation). ``ratio``: updates per collected frame (``agent.updates_per_batch`` = ratio x
     ``collector.frames_per_batch``; default: the experiment's). ``project_frames``: also time one held-out
     evaluation, the baseline and a checkpoint, and project the wall time of a run of that many frames
@@ -114,7 +114,7 @@ def bench_train(device: str = "cpu", frames: int = 4096, overrides: tuple[str, .
            "prediction": cfg.planner.prediction, "frames": summary["frames"], "updates": summary["updates"],
            "ratio": cfg.agent.updates_per_batch / cfg.collector.frames_per_batch, "frames_per_s": fps,
            "updates_per_s": ups, "warmup_frames_per_s": warm_fps, "wall_s": wall,
-           # set-up, first batch (worker spawn, compilation), final evaluation and checkpoint
+           # set-up, first batch (worker start, compilation), final evaluation and checkpoint
            "startup_s": wall - hist[-1]["train/elapsed_s"] + hist[0]["train/elapsed_s"] - extra.get("eval_s", 0.0),
            "real_time_factor": fps * cfg.env.agent_period, **extra}
     if project_frames:
