@@ -54,7 +54,9 @@ def is_amd(cpuinfo: str = "/proc/cpuinfo") -> bool:
     return False
 
 
-def _cache_dir() -> Path:
+def cache_root() -> Path:
+    """This project's cache folder, ``$XDG_CACHE_HOME/sfw_rl`` (``~/.cache/sfw_rl``): this library, the
+    generated scenario sets (``sfw_rl/worlds/scenario_cache.py``)."""
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "sfw_rl"
 
@@ -81,7 +83,7 @@ def build_library(directory: Path | None = None) -> Path:
     if not compiler:
         raise RuntimeError("no C compiler (cc, gcc or clang) on PATH")
     key = hashlib.sha256(f"{SOURCE}{compiler}{sys.platform}".encode()).hexdigest()[:12]
-    bases = [directory] if directory else [_cache_dir(), Path(tempfile.gettempdir()) / f"sfw_rl-{os.getuid()}"]
+    bases = [directory] if directory else [cache_root(), Path(tempfile.gettempdir()) / f"sfw_rl-{os.getuid()}"]
     for base in bases:
         target = base / f"mkl_intel_cpu_true-{key}.so"
         try:

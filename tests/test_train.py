@@ -117,6 +117,8 @@ def test_workers_fork_from_a_clean_server_even_after_torch_compile():
     proc = ctx.Process(target=_compile_in_worker, args=(results,))
     proc.start()
     proc.join(timeout=600)
+    if proc.is_alive():  # hung: do not leave it behind
+        proc.kill()
     assert proc.exitcode == 0
     assert results.get(timeout=5) == [3.0, 3.0, 3.0]
 

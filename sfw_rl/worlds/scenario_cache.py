@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from sfw_rl.mkl_on_amd import cache_root
 from sfw_rl.sim.world import PedestrianSpec, Randomisation, Scenario, World
 
 FORMAT = 1  # bumped when the file layout changes
@@ -41,10 +42,7 @@ _CODE_DIRS = ("sim", "worlds")  # everything generation runs (geometry, distance
 
 def cache_dir() -> Path:
     """Where generated sets are kept (see the module docstring)."""
-    if os.environ.get("SFW_RL_CACHE_DIR"):
-        return Path(os.environ["SFW_RL_CACHE_DIR"]) / "scenarios"
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "sfw_rl" / "scenarios"
+    return Path(os.environ.get("SFW_RL_CACHE_DIR") or cache_root()) / "scenarios"
 
 
 def enabled() -> bool:
