@@ -18,6 +18,7 @@ narrowest opening they pass (see ``_STALL_SPEED_AT``).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -76,8 +77,10 @@ class Polyline:
     def at(self, s: float | np.ndarray) -> np.ndarray:
         """Points at arc lengths ``s`` (clamped to the path)."""
         s = np.minimum(np.maximum(s, 0.0), self.length)
-        x = np.interp(s, self.cum, self.points[:, 0])
-        return np.stack((x, np.interp(s, self.cum, self.points[:, 1])), -1)
+        out = np.empty(np.shape(s) + (2,))
+        out[..., 0] = np.interp(s, self.cum, self.points[:, 0])
+        out[..., 1] = np.interp(s, self.cum, self.points[:, 1])
+        return out
 
     def tangent(self, s: float, span: float = 0.3) -> np.ndarray:
         """Unit direction of the path around ``s`` (a chord over ``span`` smooths the grid's zigzag)."""
@@ -91,15 +94,30 @@ class Polyline:
         return self.at(np.linspace(s0, s1, n))
 
 
+@functools.lru_cache(maxsize=512)
+def _unit_steps(n: int) -> np.ndarray:
+    """``np.linspace(0, 1, n)`` as [1, n, 1], made once per ``n`` (read-only): the generator asks for the
+    same few lengths tens of thousands of times, and ``linspace`` costs more than the arithmetic it feeds."""
+    t = np.linspace(0.0, 1.0, n)[None, :, None]
+    t.flags.writeable = False
+    return t
+
+
+def _norms(v: np.ndarray) -> np.ndarray:
+    """Euclidean norms of the rows of ``v`` [..., 2]: ``np.linalg.norm(v, axis=-1)`` (the same sum of
+    squares and square root, so the same doubles) without its wrapper's cost on tiny arrays."""
+    return np.sqrt(np.add.reduce(v * v, axis=-1))
+
+
 def _leg_samples(points: np.ndarray) -> np.ndarray:
     """Points every few centimetres along the straight legs between consecutive ``points`` [N,2]."""
     pts = np.asarray(points, dtype=np.float64)
     if len(pts) == 1:
         return pts
     a, b = pts[:-1], pts[1:]
-    n = int(math.ceil(np.linalg.norm(b - a, axis=1).max() / _SAMPLE_STEP)) + 1
-    t = np.linspace(0.0, 1.0, n)[None, :, None]
-    return (a[:, None] + t * (b - a)[:, None]).reshape(-1, 2)
+    ab = b - a
+    n = int(math.ceil(_norms(ab).max() / _SAMPLE_STEP)) + 1
+    return (a[:, None] + _unit_steps(n) * ab[:, None]).reshape(-1, 2)
 
 
 def legs_clear(world: World, points: np.ndarray, min_clear: float) -> bool:
@@ -122,19 +140,22 @@ class _FreeSpace:
     """
 
     def __init__(self, wt: WorldTensors):
-        self.field = wt.distance.detach().cpu().double().numpy()
-        self.origin = wt.origin
+        field = wt.distance.detach().cpu().double().numpy()
+        self.origin = np.asarray(wt.origin, dtype=np.float64)
         self.res = wt.resolution
         self.slack = wt.resolution * math.sqrt(0.5)
+        # the conservative clearance of every cell, framed by one ring of -inf cells that every point off
+        # the map is clipped onto: one lookup per call instead of a bounds test and a select
+        self.padded = np.pad(field - self.slack, 1, constant_values=-np.inf)
+        h, w = field.shape
+        self.last = np.array([w + 1, h + 1])  # padded (column, row) of the far ring
 
     def clearance(self, xy: np.ndarray) -> np.ndarray:
-        xy = np.asarray(xy, dtype=np.float64)
-        h, w = self.field.shape
-        col = np.floor((xy[..., 0] - self.origin[0]) / self.res).astype(np.int64)
-        row = np.floor((xy[..., 1] - self.origin[1]) / self.res).astype(np.int64)
-        inside = (row >= 0) & (row < h) & (col >= 0) & (col < w)
-        d = self.field[np.minimum(np.maximum(row, 0), h - 1), np.minimum(np.maximum(col, 0), w - 1)]
-        return np.where(inside, d - self.slack, -np.inf)
+        """Clearance at points [..., 2] (-inf off the map); called tens of thousands of times per hundred
+        scenarios on a handful of points each, so it is a few whole-array operations."""
+        cell = np.floor((np.asarray(xy, dtype=np.float64) - self.origin) / self.res).astype(np.int64)
+        cell = np.minimum(np.maximum(cell + 1, 0), self.last)  # (np.clip's wrapper costs more than both)
+        return self.padded[cell[..., 1], cell[..., 0]]
 
     def legs_clear(self, points: np.ndarray, min_clear: float) -> bool:
         return bool((self.clearance(_leg_samples(points)) >= min_clear).all())
