@@ -28,7 +28,7 @@ from sfw_rl.worlds import (
     validate_scenario,
 )
 from sfw_rl.worlds.__main__ import main
-from sfw_rl.worlds.generator import Polyline
+from sfw_rl.worlds.generator import Polyline, _FreeSpace, _leg_samples, _unit_steps
 
 ROBOT_RADIUS = 0.4
 CONF = Path(__file__).resolve().parents[1] / "conf" / "scenario"
@@ -210,6 +210,35 @@ def test_generator_is_deterministic(generator):
     a, b = generator.sample(4, seed=7), generator.sample(6, seed=7)
     assert a == b[:4]
     assert a != generator.sample(4, seed=8)
+
+
+def test_free_space_lookups_match_their_plain_forms(worlds):
+    """The generator's fast clearance lookup is the distance field's value minus half a cell diagonal, -inf
+    off the map, exactly; its leg samples are the plain linspace interpolation."""
+    wt = build_world_tensors(worlds["paper_train"])
+    free = _FreeSpace(wt)
+    field = wt.distance.double().numpy()
+    h, w = field.shape
+    rng = np.random.default_rng(0)
+    lo = np.array(wt.origin) - 1.0
+    hi = np.array(wt.origin) + np.array([w, h]) * wt.resolution + 1.0
+    xy = rng.uniform(lo, hi, (5000, 2))
+    col = np.floor((xy[:, 0] - wt.origin[0]) / wt.resolution).astype(int)
+    row = np.floor((xy[:, 1] - wt.origin[1]) / wt.resolution).astype(int)
+    inside = (row >= 0) & (row < h) & (col >= 0) & (col < w)
+    expected = np.full(len(xy), -np.inf)
+    expected[inside] = field[row[inside], col[inside]] - wt.resolution * np.sqrt(0.5)
+    assert 0 < inside.mean() < 1
+    np.testing.assert_array_equal(free.clearance(xy), expected)
+    np.testing.assert_array_equal(free.clearance(xy.reshape(50, 100, 2)), expected.reshape(50, 100))
+    assert free.clearance(xy[0]) == expected[0]
+    pts = np.array([[0.0, 0.0], [1.0, 0.5], [1.0, 3.0]])
+    n = int(np.ceil(2.5 / 0.1)) + 1
+    t = np.linspace(0.0, 1.0, n)[None, :, None]
+    legs = (pts[:-1, None] + t * (pts[1:] - pts[:-1])[:, None]).reshape(-1, 2)
+    np.testing.assert_array_equal(_leg_samples(pts), legs)
+    with pytest.raises(ValueError):
+        _unit_steps(n)[0, 0, 0] = 1.0  # shared between calls, so read-only
 
 
 def test_generated_people_follow_their_routes(worlds, generated):
