@@ -48,7 +48,7 @@ from sfw_rl.runs.held_out import (
     held_out,
 )
 from sfw_rl.runs.logging_utils import make_logger
-from sfw_rl.runs.workers import start_worker_server, use_worker_start_method
+from sfw_rl.runs.workers import available_cores, start_worker_server, use_worker_start_method
 from sfw_rl.worlds.generator import resolve_scenarios
 
 register()
@@ -60,8 +60,9 @@ def make_env(parts: EnvParts, device: str = "cpu", threads: int = 0) -> SFWEnv:
     return SFWEnv(parts, device=device)
 
 
-def train_parts(cfg: TrainConfig) -> EnvParts:
-    groups = resolve_scenarios(cfg.scenario, cfg.sim.robot.radius)
+def train_parts(cfg: TrainConfig, processes: int = 1) -> EnvParts:
+    """The training env's parts; ``processes``: how many may generate a scenario set not on disk yet."""
+    groups = resolve_scenarios(cfg.scenario, cfg.sim.robot.radius, processes=processes)
     if len(groups) != 1:
         raise ValueError(f"scenario: training draws from one world, this set spans {len(groups)} "
                          f"({', '.join(w.name for w, _ in groups)})")
@@ -147,13 +148,15 @@ class StopFlag:
 
 
 class Trainer:
-    def __init__(self, cfg: TrainConfig, run_dir: Path):
+    def __init__(self, cfg: TrainConfig, run_dir: Path, scenario_processes: int | None = None):
+        """``scenario_processes``: processes that may generate a training set not on disk yet; by default
+        every core (nothing else runs this early in a training), 1 where no worker processes can start."""
         self.cfg = cfg
         self.run_dir = run_dir
         if learner_threads(cfg) > 0:
             torch.set_num_threads(learner_threads(cfg))
         torch.manual_seed(cfg.seed)
-        self.parts = train_parts(cfg)
+        self.parts = train_parts(cfg, available_cores() if scenario_processes is None else scenario_processes)
         probe: EnvBase = make_env(self.parts, cfg.device)
         self.obs_size = probe.obs_size
         self.action_spec = probe.action_spec
@@ -557,8 +560,8 @@ def main(dcfg: DictConfig) -> None:
         print("train: evaluation.background cannot run inside a joblib sweep job; evaluating in the training "
               "process (use hydra/launcher=submitit_local to keep it)", file=sys.stderr)
         cfg.evaluation.background = False
-    try:
-        summary = Trainer(cfg, run_dir).run()
+    try:  # ... and for the scenario generator's workers
+        summary = Trainer(cfg, run_dir, scenario_processes=1 if "joblib" in launcher.lower() else None).run()
     except CheckpointError as e:
         discard_run_dir(run_dir)
         print(f"checkpoint error: {e}", file=sys.stderr)

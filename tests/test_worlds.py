@@ -212,6 +212,14 @@ def test_generator_is_deterministic(generator):
     assert a != generator.sample(4, seed=8)
 
 
+def test_generator_draws_the_same_scenarios_in_worker_processes(generator, monkeypatch):
+    """Shares drawn in worker processes come back in index order and equal the ones drawn in-process."""
+    import sfw_rl.worlds.generator as generator_module
+
+    monkeypatch.setattr(generator_module, "_PARALLEL_MIN", 4)  # read in this process only
+    assert generator.sample(7, seed=11, processes=2) == generator.sample(7, seed=11)
+
+
 def test_free_space_lookups_match_their_plain_forms(worlds):
     """The generator's fast clearance lookup is the distance field's value minus half a cell diagonal, -inf
     off the map, exactly; its leg samples are the plain linspace interpolation."""

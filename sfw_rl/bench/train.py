@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass
 
 from sfw_rl.bench.timing import calls_per_second, device_sync
+from sfw_rl.runs.workers import available_cores
 
 
 @dataclass(frozen=True)
@@ -122,7 +122,7 @@ def bench_train(device: str = "cpu", frames: int = 4096, overrides: tuple[str, .
                          extra["baseline_s"], extra["checkpoint_s"])
         evals = project_frames // exp.evaluation.every_frames + 1  # periodic + final
         ckpts = project_frames // exp.checkpoint_every_frames + 1
-        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+        cores = available_cores()
         row |= {"project_frames": project_frames, "cores": cores,
                 **project_run(costs, project_frames, exp.agent.warmup_frames, row["ratio"], evals, ckpts,
                               exp.evaluation.baseline, cores)}

@@ -17,6 +17,7 @@ server never ran anything. Where a platform has no fork server (Windows), worker
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 from multiprocessing.context import BaseContext
 
 # what the server imports before it forks anything: the training app imports everything a worker unpickles
@@ -48,3 +49,8 @@ def start_worker_server() -> None:
 def worker_context() -> BaseContext:
     """The multiprocessing context for a worker this project starts itself."""
     return mp.get_context(use_worker_start_method())
+
+
+def available_cores() -> int:
+    """Cores this process may run on (its affinity where the platform tells it)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1

@@ -20,7 +20,9 @@ from __future__ import annotations
 
 import functools
 import math
+import multiprocessing as mp
 from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -50,6 +52,7 @@ PAPER_EPISODES: tuple[tuple[str, str], ...] = tuple(
     [("paper_train", f"ep{i:02d}") for i in range(1, 7)]
     + [("paper_test", f"ep{i:02d}") for i in range(7, 13)]
 )
+_PARALLEL_MIN = 200  # fewer scenarios than this are drawn in-process (a worker's start costs ~1 s of a core)
 _SAMPLE_STEP = 0.1  # metres between the points a straight leg is checked at (well under any clearance)
 _GROUP_SPACING = 0.7  # centre distance of two people walking or standing side by side
 # An SFM walker with the simulator's summed wall forces gets through an opening of half-width h (metres)
@@ -393,8 +396,24 @@ class ScenarioGenerator:
 
     # -------------------------------------------------------------- public
 
-    def sample(self, n: int, seed: int = 0) -> list[Scenario]:
-        return [self._one(seed, i) for i in range(n)]
+    def sample(self, n: int, seed: int = 0, processes: int = 1) -> list[Scenario]:
+        """Scenarios ``0 .. n-1`` of ``seed``. With ``processes`` > 1 (and at least ``_PARALLEL_MIN``
+        scenarios) worker processes draw interleaved shares of the indices; as each scenario depends only on
+        ``(seed, i)``, the list is the same as drawn here (tested). 1000 scenarios take ~40 s of one core
+        on this project's slower VMs, which a training would otherwise spend with its other core idle."""
+        if processes <= 1 or n < _PARALLEL_MIN or mp.current_process().daemon:  # a daemon has no children
+            return [self._one(seed, i) for i in range(n)]
+        from sfw_rl.runs.workers import worker_context  # the project's fork server: no re-import per worker
+
+        shares = [range(k, n, processes) for k in range(processes)]
+        with ProcessPoolExecutor(processes, mp_context=worker_context(), initializer=_adopt_generator,
+                                 initargs=(self,)) as pool:
+            drawn = list(pool.map(_draw_share, [seed] * processes, shares))
+        out: list[Scenario | None] = [None] * n
+        for share, scenarios in zip(shares, drawn, strict=True):
+            for i, scenario in zip(share, scenarios, strict=True):
+                out[i] = scenario
+        return out  # type: ignore[return-value]
 
     def robot_time(self, s: float | np.ndarray) -> float | np.ndarray:
         """When the nominal robot reaches arc length ``s`` of its path (the clock people are timed on)."""
@@ -679,6 +698,21 @@ class ScenarioGenerator:
         return None
 
 
+_WORKER_GENERATOR: ScenarioGenerator | None = None
+
+
+def _adopt_generator(generator: ScenarioGenerator) -> None:
+    """Worker initializer of :meth:`ScenarioGenerator.sample`: the generator (~3 MB pickled) is sent once
+    per worker, not once per share."""
+    global _WORKER_GENERATOR
+    _WORKER_GENERATOR = generator
+
+
+def _draw_share(seed: int, indices: range) -> list[Scenario]:
+    assert _WORKER_GENERATOR is not None
+    return [_WORKER_GENERATOR._one(seed, i) for i in indices]
+
+
 def _xy(p: np.ndarray) -> tuple[float, float]:
     return (round(float(p[0]), 3), round(float(p[1]), 3))
 
@@ -712,14 +746,17 @@ def world_file(name: str) -> Any:
 
 
 def resolve_scenarios(cfg: ScenarioConfig | DictConfig | dict[str, Any],
-                      robot_radius: float = DEFAULT_ROBOT_RADIUS) -> list[tuple[World, list[Scenario]]]:
-    """The scenario set a ``scenario`` config names, grouped by world (one simulator per world)."""
+                      robot_radius: float = DEFAULT_ROBOT_RADIUS, processes: int = 1
+                      ) -> list[tuple[World, list[Scenario]]]:
+    """The scenario set a ``scenario`` config names, grouped by world (one simulator per world).
+    ``processes``: how many processes may generate a set that is not on disk yet (:meth:`ScenarioGenerator.sample`)."""
     cfg = scenario_config(cfg)
     if cfg.source == "generator":
         world = _load(cfg.world, robot_radius)
         scenarios = cached_scenarios(  # generated once, then read from disk (sfw_rl/worlds/scenario_cache.py)
             world, cfg.generator, robot_radius, cfg.num_scenarios, cfg.seed,
-            lambda: ScenarioGenerator(world, cfg.generator, robot_radius).sample(cfg.num_scenarios, cfg.seed))
+            lambda: ScenarioGenerator(world, cfg.generator, robot_radius).sample(cfg.num_scenarios, cfg.seed,
+                                                                                processes))
         if cfg.include_world_scenarios:
             scenarios += [s for name, s in world.scenarios.items() if name not in cfg.generator.holdout]
         return [(world, scenarios)]
