@@ -52,7 +52,7 @@ PAPER_EPISODES: tuple[tuple[str, str], ...] = tuple(
     [("paper_train", f"ep{i:02d}") for i in range(1, 7)]
     + [("paper_test", f"ep{i:02d}") for i in range(7, 13)]
 )
-_PARALLEL_MIN = 200  # fewer scenarios than this are drawn in-process (a worker's start costs ~1 s of a core)
+_PARALLEL_MIN = 200  # fewer are drawn in-process (the fork server takes ~5 s to start, each worker ~0.3 s)
 _SAMPLE_STEP = 0.1  # metres between the points a straight leg is checked at (well under any clearance)
 _GROUP_SPACING = 0.7  # centre distance of two people walking or standing side by side
 # An SFM walker with the simulator's summed wall forces gets through an opening of half-width h (metres)
