@@ -109,3 +109,44 @@ def test_a_world_name_that_is_no_file_name_still_caches(cache):
     (path,) = cache.glob("*.json")
     assert path.name.startswith("my_odd_world-2-0-")
     assert scenario_cache.cached_scenarios(world, cfg, 0.35, 2, 0, lambda: []) == made  # read back, not made
+
+
+_RACER = """
+import sys, time
+from pathlib import Path
+from sfw_rl.sim.world import load_world
+from sfw_rl.worlds import GeneratorConfig
+from sfw_rl.worlds.scenario_cache import cached_scenarios
+
+world = load_world("default")
+log = Path(sys.argv[1])
+
+def generate():
+    with log.open("a") as f:
+        f.write("generated\\n")
+    time.sleep(1.5)  # long enough for the other process to arrive while this one generates
+    return list(world.scenarios.values())[:2]
+
+ready = Path(sys.argv[2])
+(ready / str(time.time_ns())).touch()
+while len(list(ready.iterdir())) < 2:  # both ask at the same moment, once both have imported the project
+    time.sleep(0.01)
+got = cached_scenarios(world, GeneratorConfig(holdout=[]), 0.4, 2, 0, generate)
+print([s.name for s in got])
+"""
+
+
+def test_processes_starting_together_generate_a_set_once(cache, tmp_path):
+    """A second process that asks for a set while another generates it waits for the file and reads it."""
+    import subprocess
+    import sys
+
+    log, ready = tmp_path / "generated.log", tmp_path / "ready"
+    ready.mkdir()
+    procs = [subprocess.Popen([sys.executable, "-c", _RACER, str(log), str(ready)], stdout=subprocess.PIPE,
+                              text=True) for _ in range(2)]
+    outs = [p.communicate(timeout=300)[0] for p in procs]
+    assert all(p.returncode == 0 for p in procs)
+    assert log.read_text().count("generated") == 1
+    assert outs[0] == outs[1] and "[" in outs[0]
+    assert len(list(cache.glob("default-2-0-*.json"))) == 1

@@ -1,7 +1,7 @@
 """Generated scenario sets kept on disk, so a process never generates a set it (or an earlier run) already
 made.
 
-Why: one generated scenario costs ~50-90 ms of one core (A* paths, clearance checks, the people's routes),
+Why: one generated scenario costs ~35-90 ms of one core (A* paths, clearance checks, the people's routes),
 so ``scenario=train``'s 1,000 scenarios took about a minute at every start of ``sac_default`` or
 ``sac_ratio1``, and the 64 of the validation set several seconds in every process that evaluates (the
 trainer, its background evaluator, ``evaluate``). A set is a pure function of the world, the generator's
@@ -11,7 +11,9 @@ versions), so a change to any of them generates afresh instead of reading a stal
 
 Files are JSON (floats written with ``repr``, so they read back bit for bit; nothing in them is executed)
 under ``$SFW_RL_CACHE_DIR``, else ``$XDG_CACHE_HOME/sfw_rl`` or ``~/.cache/sfw_rl``, in ``scenarios/``;
-written to a temporary name and renamed, so processes starting together never read half a file.
+written to a temporary name and renamed, so processes starting together never read half a file; and while one
+process generates a set it holds a lock beside it (``*.json.lock``, ``flock``), so the others started with it (a
+sweep's jobs on a cold cache) wait and read its file instead of generating the same set again at once.
 ``SFW_RL_SCENARIO_CACHE=0`` turns the cache off. A file that cannot be read is generated again and replaced
 (with a warning); a cache directory that cannot be written leaves the set uncached.
 """
@@ -25,7 +27,8 @@ import os
 import re
 import tempfile
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -100,17 +103,67 @@ def cached_scenarios(world: World, generator_cfg: Any, robot_radius: float, n: i
         return generate()
     name = re.sub(r"[^A-Za-z0-9_.-]", "_", world.name)  # a world's name, made safe for a file name
     path = cache_dir() / f"{name}-{n}-{seed}-{set_key(world, generator_cfg, robot_radius, n, seed)}.json"
-    if path.is_file():
-        try:
-            data = json.loads(path.read_text())
-            scenarios = [scenario_from_json(d) for d in data["scenarios"]]
-            if len(scenarios) == n:
+    seen = _stamp(path)
+    scenarios = _read(path, n)
+    if scenarios is not None:
+        return scenarios
+    with _generating(path):
+        if _stamp(path) != seen:  # written meanwhile by the process that held the lock before this one
+            scenarios = _read(path, n)
+            if scenarios is not None:
                 return scenarios
-            raise ValueError(f"{len(scenarios)} scenarios, expected {n}")
-        except (OSError, ValueError, KeyError, TypeError) as e:
-            warnings.warn(f"{path}: unreadable cached scenario set ({e}); generating it again", RuntimeWarning,
-                          stacklevel=2)
-    scenarios = generate()
+        scenarios = generate()
+        _write(path, world, n, seed, scenarios)
+    return scenarios
+
+
+def _stamp(path: Path) -> tuple[int, int, int] | None:
+    """``path``'s inode, modification time and size, None when it does not exist (a file another process
+    renamed into its place has a new stamp)."""
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return st.st_ino, st.st_mtime_ns, st.st_size
+
+
+def _read(path: Path, n: int) -> list[Scenario] | None:
+    """The set in ``path``, or None when there is none (a file that cannot be read: with a warning)."""
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text())
+        scenarios = [scenario_from_json(d) for d in data["scenarios"]]
+        if len(scenarios) == n:
+            return scenarios
+        raise ValueError(f"{len(scenarios)} scenarios, expected {n}")
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        warnings.warn(f"{path}: unreadable cached scenario set ({e}); generating it again", RuntimeWarning,
+                      stacklevel=3)
+        return None
+
+
+@contextmanager
+def _generating(path: Path) -> Iterator[None]:
+    """Hold an exclusive lock beside ``path`` while its set is generated, so a second process waits for the
+    file instead of generating it too. Where there is no ``flock`` (Windows) or the folder cannot be written,
+    nothing is locked: at worst two processes generate the same set."""
+    try:
+        import fcntl
+
+        path.parent.mkdir(parents=True, exist_ok=True)
+        lock = open(path.with_name(path.name + ".lock"), "a")  # noqa: SIM115 (closed below)
+    except (ImportError, OSError):
+        yield
+        return
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file is closed, or when its process dies
+        yield
+    finally:
+        lock.close()
+
+
+def _write(path: Path, world: World, n: int, seed: int, scenarios: list[Scenario]) -> None:
     text = json.dumps({"format": FORMAT, "world": world.name, "n": n, "seed": seed,
                        "scenarios": [scenario_to_json(s) for s in scenarios]})
     tmp = None
