@@ -146,8 +146,8 @@ def _read(path: Path, n: int) -> list[Scenario] | None:
 @contextmanager
 def _generating(path: Path) -> Iterator[None]:
     """Hold an exclusive lock beside ``path`` while its set is generated, so a second process waits for the
-    file instead of generating it too. Where there is no ``flock`` (Windows) or the folder cannot be written,
-    nothing is locked: at worst two processes generate the same set."""
+    file instead of generating it too. Where there is no ``flock`` (Windows, some network file systems) or the
+    folder cannot be written, nothing is locked: at worst two processes generate the same set."""
     try:
         import fcntl
 
@@ -157,7 +157,10 @@ def _generating(path: Path) -> Iterator[None]:
         yield
         return
     try:
-        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file is closed, or when its process dies
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file is closed, or when its process dies
+        except OSError:  # a file system without locks (some network mounts): go on unlocked
+            pass
         yield
     finally:
         lock.close()
