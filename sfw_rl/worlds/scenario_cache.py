@@ -167,6 +167,7 @@ def _generating(path: Path) -> Iterator[None]:
 
 
 def _write(path: Path, world: World, n: int, seed: int, scenarios: list[Scenario]) -> None:
+    """Store the set at ``path`` (written to a temporary name, then renamed into place)."""
     text = json.dumps({"format": FORMAT, "world": world.name, "n": n, "seed": seed,
                        "scenarios": [scenario_to_json(s) for s in scenarios]})
     tmp = None
@@ -179,4 +180,3 @@ def _write(path: Path, world: World, n: int, seed: int, scenarios: list[Scenario
     except OSError:  # a read-only or full cache directory: the set is simply not kept
         if tmp is not None:
             Path(tmp).unlink(missing_ok=True)
-    return scenarios
