@@ -27,6 +27,9 @@ def test_smoke_trains_checkpoints_and_evaluates(tmp_path):
     out = tmp_path / "run"
     r = run_train(tmp_path, "+experiment=smoke", f"hydra.run.dir={out}")
     assert r.returncode == 0, r.stderr[-3000:]
+    # the collector workers fork from the fork server, which has imported the app they re-run as __mp_main__:
+    # runpy's warning about that is silenced there (sfw_rl/runs/fork_server_preload.py)
+    assert "found in sys.modules" not in r.stderr, r.stderr[-3000:]
     summary = json.loads((out / "summary.json").read_text())
     # smoke: 4 batches of 4 rows x 8 steps; 2 updates per batch once the 64-frame warm-up is reached (3 batches)
     assert summary["frames"] == 128 and summary["updates"] == 6

@@ -20,9 +20,9 @@ import multiprocessing as mp
 import os
 from multiprocessing.context import BaseContext
 
-# what the server imports before it forks anything: the training app imports everything a worker unpickles
-# (the env factory and its parts, TorchRL's collectors, the background evaluator)
-PRELOAD = ["sfw_rl.train"]
+# what the server imports before it forks anything: the training app (everything a worker unpickles), with
+# runpy's warning about re-running an app module in each worker silenced (see the module's docstring)
+PRELOAD = ["sfw_rl.runs.fork_server_preload"]
 
 START_METHOD = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
 
