@@ -81,8 +81,10 @@ def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int)
     kind = cfg.collector.kind
     if kind != "single":
         use_worker_start_method()  # workers fork from the project's fork server (sfw_rl/runs/workers.py)
-    common = dict(frames_per_batch=cfg.collector.frames_per_batch, total_frames=total_frames,
-                  device=cfg.device)
+    # whole batches: a collector collects its last batch in full anyway, and says so in a warning at every start
+    # when the total is not a multiple of the batch (sac_default's 80,000 frames are 313 batches of 256)
+    batch = cfg.collector.frames_per_batch
+    common = dict(frames_per_batch=batch, total_frames=-(-total_frames // batch) * batch, device=cfg.device)
     if kind == "single":
         return Collector(make_env(parts, cfg.device), policy, **common)
     if kind == "parallel_env":

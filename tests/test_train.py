@@ -25,8 +25,11 @@ def run_train(tmp_path: Path, *overrides: str, timeout: int = 240) -> subprocess
 
 def test_smoke_trains_checkpoints_and_evaluates(tmp_path):
     out = tmp_path / "run"
-    r = run_train(tmp_path, "+experiment=smoke", f"hydra.run.dir={out}")
+    # 100 frames are not a whole number of 32-frame batches: the collector gets 128 (what it would collect
+    # anyway), so TorchRL has no "not exactly divisible" warning to print
+    r = run_train(tmp_path, "+experiment=smoke", "collector.total_frames=100", f"hydra.run.dir={out}")
     assert r.returncode == 0, r.stderr[-3000:]
+    assert "not exactly divisible" not in r.stderr, r.stderr[-3000:]
     # the collector workers fork from the fork server, which has imported the app they re-run as __mp_main__:
     # runpy's warning about that is silenced there (sfw_rl/runs/fork_server_preload.py)
     assert "found in sys.modules" not in r.stderr, r.stderr[-3000:]
