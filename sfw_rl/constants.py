@@ -12,5 +12,6 @@ SFW_WEIGHTS = (1.0, 0.6, 0.8, 2.0, 2.0)
 # DWA is the same planner without the social term
 DWA_WEIGHTS = (*SFW_WEIGHTS[:4], 0.0)
 # best fixed weights of a planner.weights sweep on the training world's hand-made scenarios
-# (scenario=train_named, 2 runs each; README "Static best" has the command); never tuned on the test episodes
+# (scenario=train_named, 2 runs each; the command: README "The navigation stack before and after this round's
+# planner changes", under "static_best re-tuned"); never tuned on the test episodes
 STATIC_BEST_WEIGHTS = (1.5, 0.3, 1.0, 1.0, 1.0)
