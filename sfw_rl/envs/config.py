@@ -47,8 +47,9 @@ class RewardConfig:
     local_goal_distance: float = 2.0  # the local goal lies this far ahead on the global path
     proximity_cap: float = 2.5  # r_p = min(1 / d_p, cap)
     # the official code's two choices (defaults): only people within person_range count in r_p, and
-    # the social work of r_s leaves out the robot's obstacle force (that force is ~0.25 per step beside
-    # any wall, so with it r_s punishes corridors, not people). The SW metric always counts it.
+    # the social work of r_s leaves out the robot's obstacle force (that force is ~0.27 per planner cycle on
+    # average in the training world, two thirds of the social work, so with it r_s punishes corridors, not
+    # people; docs/model.md). The SW metric always counts it.
     person_range: float = 5.0  # r_p = 0 when the closest person is further (inf: any distance)
     social_obstacle: bool = False  # True: r_s also counts the robot's obstacle force (this project before)
     social_scale: float = 1.0  # r_s = min(scale * social work, cap)
