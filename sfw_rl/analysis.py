@@ -22,8 +22,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from hydra import compose, initialize_config_dir  # noqa: E402
+from hydra.errors import HydraException  # noqa: E402
 from omegaconf import OmegaConf  # noqa: E402
 
+from sfw_rl.config import user_message  # noqa: E402
 from sfw_rl.constants import WEIGHT_NAMES  # noqa: E402
 from sfw_rl.envs.trace import EpisodeTrace  # noqa: E402
 from sfw_rl.runs.checkpoint import CheckpointError  # noqa: E402
@@ -123,10 +125,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", type=int, default=1)
     ap.add_argument("--out", type=Path, default=Path("analysis.png"))
     args = ap.parse_args(argv)
+    if not args.out.suffix:  # matplotlib would add .png itself, and the path printed would not exist
+        args.out = args.out.with_suffix(".png")
     try:
         result = analyse(args.checkpoint, args.scenario, args.runs)
-    except (CheckpointError, ValueError) as e:
-        print(f"analysis: {e}", file=sys.stderr)
+    except HydraException as e:  # compose() runs outside hydra.main, so no Hydra handler prints it
+        print(f"analysis: --scenario {args.scenario}: {user_message(e)}", file=sys.stderr)
+        return 2
+    except (CheckpointError, ValueError, KeyError) as e:
+        print(f"analysis: {user_message(e)}", file=sys.stderr)
         return 2
     print(markdown(result))
     figure(result, args.out)

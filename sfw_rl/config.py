@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import torch
 from hydra.core.config_store import ConfigStore
 
 from sfw_rl.agent.config import AgentConfig
@@ -72,6 +73,33 @@ class TaskConfig:
         self.planner.validate()
         self.weights.validate()
         self.env.validate(self.sim.dt, self.planner.rate_hz)
+        self.reward.validate()
+        if self.record.max_episodes < 0:
+            raise ValueError(f"record.max_episodes: must be >= 0, got {self.record.max_episodes}")
+
+
+def validate_device(device: str, threads: dict[str, int]) -> None:
+    """``device`` names a torch device this machine has; every thread count is >= 0 (0: torch's default)."""
+    try:
+        dev = torch.device(device)
+    except RuntimeError:
+        raise ValueError(f"device: {device!r} is not a torch device (cpu, cuda, cuda:1, ...)") from None
+    if dev.type == "cuda" and not torch.cuda.is_available():
+        raise ValueError(f"device: {device!r} asked for, but this torch sees no CUDA device")
+    if dev.type not in ("cpu", "cuda"):
+        raise ValueError(f"device: {device!r}: this project runs on cpu or cuda")
+    for name, n in threads.items():
+        if n < 0:
+            raise ValueError(f"{name}: must be >= 0 (0: torch's default), got {n}")
+
+
+def user_message(e: BaseException) -> str:
+    """The one line an app prints for a refused input: a KeyError's message without the quotes ``str``
+    adds, an OmegaConf error's first line (the rest repeats the key and the object type)."""
+    text = e.args[0] if isinstance(e, KeyError) and e.args else str(e)
+    first = (str(text).splitlines() or [type(e).__name__])[0]
+    key = getattr(e, "full_key", None)  # OmegaConf's errors carry the key the first line may not name
+    return f"{key}: {first}" if key and key not in first else first
 
 
 # what best_metric may select by: the in-training evaluation's success, collision rate and return (it logs
@@ -95,6 +123,8 @@ class CollectorConfig:
             raise ValueError(f"collector.kind: expected one of {COLLECTOR_KINDS}, got {self.kind!r}")
         if self.frames_per_batch <= 0 or self.total_frames <= 0:
             raise ValueError("collector.frames_per_batch and collector.total_frames must be > 0")
+        if self.kind != "single" and self.workers < 1:
+            raise ValueError(f"collector.workers: collector.kind={self.kind} needs >= 1 worker, got {self.workers}")
 
 
 @dataclass
@@ -170,6 +200,9 @@ class EvaluateConfig(TaskConfig):
                              "(or checkpoints=[...])")
         if self.runs < 1:
             raise ValueError(f"runs: must be >= 1, got {self.runs}")
+        if self.n_boot < 1:  # checked now, not after every episode has run
+            raise ValueError(f"n_boot: must be >= 1, got {self.n_boot}")
+        validate_device(self.device, {"threads": self.threads})
         if len(self.static_best) != 5 or any(w < 0 for w in self.static_best):
             raise ValueError(f"static_best: expected 5 weights >= 0, got {list(self.static_best)}")
         self.stall_rule.validate()
@@ -193,6 +226,10 @@ def validate_train(cfg: TrainConfig) -> None:
         raise ValueError(f"collector.kind: {cfg.agent.algorithm} learns on-policy and needs batches of its latest "
                          "policy (single, parallel_env or multi_sync), not multi_async")
     cfg.logger.validate()
+    validate_device(cfg.device, {"threads": cfg.threads, "learner_threads": cfg.learner_threads})
+    if cfg.evaluation.every_frames <= 0 or cfg.evaluation.max_agent_steps < 0:
+        raise ValueError(f"evaluation.every_frames / evaluation.max_agent_steps: must be > 0 / >= 0, got "
+                         f"{cfg.evaluation.every_frames} / {cfg.evaluation.max_agent_steps}")
     if cfg.checkpoint_every_frames <= 0:
         raise ValueError(f"checkpoint_every_frames: must be > 0, got {cfg.checkpoint_every_frames}")
     if cfg.evaluation.runs < 1:

@@ -28,7 +28,10 @@ def run_curve(run: Path, key: str = "eval/success") -> tuple[np.ndarray, np.ndar
     folder = run / "checkpoints"
     if not folder.is_dir():
         raise CheckpointError(f"{run}: not a training run folder (no checkpoints/)")
-    history = json.loads(load_checkpoint(folder)["history"])
+    state = load_checkpoint(folder)
+    if "history" not in state:  # e.g. latest.pt replaced by an actor-only best.pt
+        raise CheckpointError(f"{state['_path']}: holds no evaluation history (not a trainer checkpoint)")
+    history = json.loads(state["history"])
     # the final evaluation can repeat the last in-loop one at the same frame count: keep one per frame count
     points = sorted({h["frames"]: h[key] for h in history if key in h}.items())
     if not points:
@@ -36,8 +39,17 @@ def run_curve(run: Path, key: str = "eval/success") -> tuple[np.ndarray, np.ndar
     frames, values = (np.array(v, dtype=float) for v in zip(*points, strict=True))
     baseline = None
     summary = run / "summary.json"
-    if summary.is_file():
-        baseline = json.loads(summary.read_text()).get(key.replace("eval/", "baseline_sfw/"))
+    if summary.is_file():  # the static weights' line; a damaged summary.json costs only that line
+        name = key.replace("eval/", "baseline_sfw/")
+        try:
+            value = json.loads(summary.read_text()).get(name)
+        except (ValueError, UnicodeDecodeError, AttributeError):  # JSONDecodeError is a ValueError
+            value = "unreadable"
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            baseline = float(value)
+        elif value is not None:
+            print(f"curves: {summary}: {name} is not a number ({str(value)[:40]}); plotted without the baseline",
+                  file=sys.stderr)
     return frames, values, baseline
 
 
@@ -75,6 +87,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--key", default="eval/success", help="evaluation key to plot (eval/success, eval/return)")
     ap.add_argument("--labels", nargs="*", help="one legend label per run")
     args = ap.parse_args(argv)
+    if not args.out.suffix:  # matplotlib would add .png itself, and the path printed would not exist
+        args.out = args.out.with_suffix(".png")
+    if args.labels and len(args.labels) != len(args.runs):
+        ap.error(f"--labels: {len(args.labels)} labels for {len(args.runs)} runs")
     try:
         data = plot_curves(args.runs, args.out, args.key, args.labels)
     except CheckpointError as e:

@@ -18,11 +18,12 @@ import hydra
 import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 from tensordict import TensorDictBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from sfw_rl.baselines import StallRule, oracle_choice
-from sfw_rl.config import METHODS, ORACLE, EvaluateConfig, register
+from sfw_rl.config import METHODS, ORACLE, EvaluateConfig, register, user_message
 from sfw_rl.constants import DWA_WEIGHTS, SFW_WEIGHTS
 from sfw_rl.envs.config import WeightsConfig
 from sfw_rl.envs.rollout import EpisodeBatch, evaluate_episodes
@@ -30,6 +31,7 @@ from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
 from sfw_rl.results.report import write_report
 from sfw_rl.runs.checkpoint import CheckpointError
 from sfw_rl.runs.policy_io import OBSERVATION_ENV_KEYS, load_policy_and_config
+from sfw_rl.sim.path import PathError
 from sfw_rl.sim.world import Scenario, World
 from sfw_rl.worlds.generator import resolve_scenarios
 
@@ -165,6 +167,11 @@ def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
                                  f"settings than {cfg.policy_paths()[0]}; evaluate them in separate runs")
     start = time.perf_counter()
     groups = resolve_scenarios(cfg.scenario, cfg.sim.robot.radius)
+    names = [sc.name for _, scenarios in groups for sc in scenarios]
+    unknown = [e for e in cfg.plot_episodes if e not in names]
+    if unknown:  # refused now, not discovered as a missing plot once every episode has run
+        shown = ", ".join(names[:6]) + (", ..." if len(names) > 6 else "")
+        raise ValueError(f"plot_episodes: {unknown[0]!r} is not an evaluated episode (these are: {shown})")
     results = [evaluate_world(cfg, world, scenarios, policies, out_dir) for world, scenarios in groups]
     elapsed = time.perf_counter() - start
     summary = write_report(cfg, results, out_dir, elapsed)
@@ -173,13 +180,13 @@ def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
 def main(dcfg: DictConfig) -> None:
-    cfg: EvaluateConfig = OmegaConf.to_object(dcfg)  # type: ignore[assignment]
     try:
+        cfg: EvaluateConfig = OmegaConf.to_object(dcfg)  # type: ignore[assignment]
         cfg.validate()
         out_dir = Path(HydraConfig.get().runtime.output_dir)
         main_impl(cfg, out_dir)
-    except (ValueError, CheckpointError, KeyError) as e:
-        print(f"evaluate: {e}", file=sys.stderr)
+    except (ValueError, CheckpointError, KeyError, PathError, OmegaConfBaseException) as e:
+        print(f"evaluate: {user_message(e)}", file=sys.stderr)
         sys.exit(2)
 
 

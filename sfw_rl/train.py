@@ -26,6 +26,7 @@ import hydra
 import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 from torchrl.collectors import Collector, MultiAsyncCollector, MultiSyncCollector
 from torchrl.data.postprocs import MultiStep
 from torchrl.envs import EnvBase, ParallelEnv
@@ -34,11 +35,11 @@ from tqdm import tqdm
 
 from sfw_rl.agent.algorithms import make_algorithm
 from sfw_rl.agent.replay import MemmapReplay, ReplayBufferError
-from sfw_rl.config import TrainConfig, register, validate_train
+from sfw_rl.config import TrainConfig, register, user_message, validate_train
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
 from sfw_rl.results.metrics import json_safe
 from sfw_rl.runs.background_eval import BackgroundEvaluator, EvalTask
-from sfw_rl.runs.checkpoint import BEST, CheckpointError, load_checkpoint, resolve_checkpoint, save_checkpoint
+from sfw_rl.runs.checkpoint import BEST, LATEST, CheckpointError, load_checkpoint, resolve_checkpoint, save_checkpoint
 from sfw_rl.runs.held_out import (
     BASELINE,
     EVAL,
@@ -49,6 +50,7 @@ from sfw_rl.runs.held_out import (
 )
 from sfw_rl.runs.logging_utils import make_logger
 from sfw_rl.runs.workers import available_cores, start_worker_server, use_worker_start_method
+from sfw_rl.sim.path import PathError
 from sfw_rl.worlds.generator import resolve_scenarios
 
 register()
@@ -159,6 +161,8 @@ class Trainer:
             torch.set_num_threads(learner_threads(cfg))
         torch.manual_seed(cfg.seed)
         self.parts = train_parts(cfg, available_cores() if scenario_processes is None else scenario_processes)
+        # the held-out sets before anything is written into the run folder: a bad one leaves no half run
+        self.eval_sets = eval_parts(cfg)
         probe: EnvBase = make_env(self.parts, cfg.device)
         self.obs_size = probe.obs_size
         self.action_spec = probe.action_spec
@@ -176,7 +180,6 @@ class Trainer:
         self.updates = 0
         self.best: list[float] | None = None  # (metric, tie-break) of best.pt
         self.logger = make_logger(cfg.logger, run_dir)
-        self.eval_sets = eval_parts(cfg)
         self.history: list[dict] = []
         self.baseline_metrics: dict[str, float] = {}
         # evaluation.background: the worker process while run() runs, and the evaluations a checkpoint left
@@ -531,6 +534,28 @@ def status_line(frames: int, total: int, logs: dict[str, float], last_eval: dict
     return "train: " + " | ".join(parts)
 
 
+def refuse_resume_source(path: str) -> None:
+    """What ``resume=`` names must be a training checkpoint: refused (one line) before anything is built."""
+    state = load_checkpoint(resolve_checkpoint(path))
+    if "agent" not in state:
+        what = "only an actor (a best.pt)" if "actor" in state else "no trainer state"
+        raise CheckpointError(f"{state['_path']}: holds {what}; resume= needs a run folder or its "
+                              f"checkpoints/{LATEST}")
+
+
+def refuse_overwrite(run_dir: Path, resume: str | None) -> None:
+    """A new run must not write into a folder that already holds one (``hydra.run.dir`` set to an old run):
+    its checkpoints and replay buffer would be replaced. Resuming that very run in place is allowed."""
+    folder = run_dir / "checkpoints"
+    held = [folder / n for n in (LATEST, BEST) if (folder / n).exists()]
+    if not held:
+        return
+    if resume and resolve_checkpoint(resume).resolve() in (folder.resolve(), (folder / LATEST).resolve()):
+        return
+    raise CheckpointError(f"{run_dir}: already holds a run ({held[0].name}); continue it with resume={run_dir}, "
+                          "or choose another hydra.run.dir")
+
+
 def discard_run_dir(run_dir: Path) -> None:
     """Remove a run folder that holds nothing but Hydra's own files, so bad input leaves no half run."""
     if not run_dir.is_dir():
@@ -547,10 +572,11 @@ def main(dcfg: DictConfig) -> None:
         cfg: TrainConfig = OmegaConf.to_object(dcfg)  # type: ignore[assignment]
         validate_train(cfg)
         if cfg.resume:  # a corrupt or missing checkpoint is refused before anything is built or written
-            load_checkpoint(resolve_checkpoint(cfg.resume))
-    except (ValueError, CheckpointError) as e:
+            refuse_resume_source(cfg.resume)
+        refuse_overwrite(run_dir, cfg.resume)
+    except (ValueError, KeyError, CheckpointError, OmegaConfBaseException) as e:
         discard_run_dir(run_dir)
-        print(f"config error: {e}", file=sys.stderr)
+        print(f"config error: {user_message(e)}", file=sys.stderr)
         sys.exit(2)
     launcher = str(HydraConfig.get().launcher.get("_target_", ""))
     if "joblib" in launcher.lower() and cfg.collector.kind != "single":
@@ -562,8 +588,15 @@ def main(dcfg: DictConfig) -> None:
         print("train: evaluation.background cannot run inside a joblib sweep job; evaluating in the training "
               "process (use hydra/launcher=submitit_local to keep it)", file=sys.stderr)
         cfg.evaluation.background = False
-    try:  # ... and for the scenario generator's workers
-        summary = Trainer(cfg, run_dir, scenario_processes=1 if "joblib" in launcher.lower() else None).run()
+    try:  # ... and for the scenario generator's workers; a world, scenario or episode the config names that
+        # does not hold up is refused before the run starts
+        trainer = Trainer(cfg, run_dir, scenario_processes=1 if "joblib" in launcher.lower() else None)
+    except (ValueError, KeyError, PathError, CheckpointError) as e:
+        discard_run_dir(run_dir)
+        print(f"config error: {user_message(e)}", file=sys.stderr)
+        sys.exit(2)
+    try:
+        summary = trainer.run()
     except CheckpointError as e:
         discard_run_dir(run_dir)
         print(f"checkpoint error: {e}", file=sys.stderr)

@@ -4,8 +4,8 @@
     python -m sfw_rl.view run.mcap --out x.rrd --spawn
 
 Exit codes: 0 converted, 2 the input is missing, unreadable or not an sfw_rl recording, or the output
-cannot be written (one line on stderr naming the file). A file cut short by a killed run converts up
-to its last complete chunk, with a note on stderr.
+cannot be written or is the input itself (one line on stderr naming the file). A file cut short by a
+killed run converts up to its last complete chunk, with a note on stderr.
 """
 
 from __future__ import annotations
@@ -30,6 +30,9 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     args = _parse(argv)
     out = args.out or args.mcap.with_suffix(".rrd")
+    if out.resolve() == args.mcap.resolve():  # writing would replace the recording it reads
+        print(f"error: {out}: --out names the recording itself; give the .rrd another name", file=sys.stderr)
+        return 2
     try:
         result = read_episode(args.mcap)
     except RecordingError as e:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import zipfile
 
 import pytest
 import torch
@@ -42,30 +43,43 @@ def test_a_payload_without_config_loads_with_an_empty_config(tmp_path):
     assert load_checkpoint(tmp_path) == {"x": 1, "_config": "", "_path": str(tmp_path / "latest.pt"), "_frames": 0}
 
 
-def _expected_unreadable(path) -> str:
-    """The message for a file torch.load refuses, built from torch.load's own exception."""
-    try:
-        torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as e:  # noqa: BLE001 - whatever torch raises is what the message must name
-        return f"{path}: corrupt or unreadable checkpoint ({type(e).__name__}: {str(e).splitlines()[0][:120]})"
-    raise AssertionError("torch.load accepted the file")
-
-
 def test_code_in_a_checkpoint_is_never_unpickled(tmp_path):
     torch.save({"state": {"evil": NotAllowed()}, "config": "", "frames": 0, "format": 1}, tmp_path / "latest.pt")
     with pytest.raises(CheckpointError) as err:
         load_checkpoint(tmp_path)
-    want = _expected_unreadable(tmp_path / "latest.pt")
-    assert len(want) > len(f"{tmp_path / 'latest.pt'}: corrupt or unreadable checkpoint ()") + 120  # truncated
-    assert str(err.value) == want and "\n" not in want and "NoneType" not in want
+    # torch's paragraph about weights_only, in a few words
+    assert str(err.value) == (f"{tmp_path / 'latest.pt'}: corrupt or unreadable checkpoint "
+                              "(UnpicklingError: not a weights-only torch file)")
 
 
-def test_corrupt_file_error_names_the_file_and_the_cause(tmp_path):
-    (tmp_path / "latest.pt").write_bytes(b"\x00garbage" * 50)
+@pytest.mark.parametrize(("content", "why"), [
+    (b"", "an empty file"),  # torch.load raises an EOFError with no message for it
+    (b"\x00garbage" * 50, "cut short, or not a torch file"),
+    (None, "cut short, or not a torch file"),  # a real checkpoint's first 1000 bytes
+])
+def test_corrupt_file_error_names_the_file_and_the_cause(tmp_path, content, why):
+    if content is None:
+        save_checkpoint(tmp_path, {"x": torch.zeros(1000)}, "", frames=1)
+        content = (tmp_path / "latest.pt").read_bytes()[:1000]
+    (tmp_path / "latest.pt").write_bytes(content)
     with pytest.raises(CheckpointError) as err:
         load_checkpoint(tmp_path)
-    assert str(err.value) == _expected_unreadable(tmp_path / "latest.pt")
-    assert str(err.value).startswith(f"{tmp_path / 'latest.pt'}: corrupt or unreadable checkpoint (")
+    assert str(err.value) == f"{tmp_path / 'latest.pt'}: corrupt or unreadable checkpoint ({why})"
+
+
+def test_a_zip_that_torch_cannot_read_names_torch_s_reason(tmp_path):
+    with zipfile.ZipFile(tmp_path / "latest.pt", "w") as z:
+        z.writestr("hello.txt", "not a tensor archive")
+    with pytest.raises(CheckpointError) as err:
+        load_checkpoint(tmp_path)
+    try:
+        torch.load(tmp_path / "latest.pt", weights_only=True)
+    except Exception as e:  # noqa: BLE001 - whatever torch raises is what the message must name
+        first = str(e).splitlines()[0][:120]
+        want = f"{tmp_path / 'latest.pt'}: corrupt or unreadable checkpoint ({type(e).__name__}: {first})"
+        assert str(err.value) == want
+    else:
+        raise AssertionError("torch.load accepted the file")
 
 
 @pytest.mark.parametrize("payload", [

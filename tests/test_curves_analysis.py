@@ -9,6 +9,7 @@ import pytest
 import torch
 
 from sfw_rl.analysis import binned, cycle_features
+from sfw_rl.analysis import main as analysis_main
 from sfw_rl.curves import main as curves_main
 from sfw_rl.curves import run_curve
 from sfw_rl.envs.trace import EpisodeTrace
@@ -35,6 +36,33 @@ def test_curve_keeps_one_point_per_frame_count_and_the_baseline(tmp_path):
         run_curve(tmp_path / "nothing")
     with pytest.raises(CheckpointError, match="no 'eval/success'"):
         run_curve(_run(tmp_path, "c", [{"frames": 1, "train/reward": 0.0}]))
+
+
+def test_curves_bad_input(tmp_path, capsys):
+    """A damaged summary.json costs only the baseline line; an actor-only checkpoint, a label count that
+    does not match the runs: one line each; an --out without a suffix gets the .png matplotlib writes."""
+    run = _run(tmp_path, "a", [{"frames": 0, "eval/success": 0.5}])
+    (run / "summary.json").write_text('{"baseline_sfw/success": 0.5')  # cut short
+    assert run_curve(run)[2] is None
+    assert capsys.readouterr().err == (f"curves: {run / 'summary.json'}: baseline_sfw/success is not a number "
+                                       "(unreadable); plotted without the baseline\n")
+    (run / "summary.json").write_text('{"baseline_sfw/success": "high"}')
+    assert run_curve(run)[2] is None and "(high)" in capsys.readouterr().err
+    assert curves_main([str(run), "--out", str(tmp_path / "lc")]) == 0
+    assert (tmp_path / "lc.png").is_file() and capsys.readouterr().out.strip().endswith(f"plot: {tmp_path / 'lc.png'}")
+    with pytest.raises(SystemExit):
+        curves_main([str(run), str(run), "--labels", "one"])
+    assert "--labels: 1 labels for 2 runs" in capsys.readouterr().err
+    actor_only = tmp_path / "b"
+    save_checkpoint(actor_only / "checkpoints", {"actor": {}}, "", 0)
+    with pytest.raises(CheckpointError, match=r"latest\.pt: holds no evaluation history \(not a trainer checkpoint\)$"):
+        run_curve(actor_only)
+
+
+def test_analysis_with_an_unknown_scenario_group_is_one_line(capsys):
+    assert analysis_main(["models/sfw_sac_default/best.pt", "--scenario", "nonexistent"]) == 2
+    assert capsys.readouterr().err == ("analysis: --scenario nonexistent: In 'evaluate': Could not find "
+                                       "'scenario/nonexistent'\n")
 
 
 def test_cycle_features_take_the_env_stall_clock_and_the_closest_person():

@@ -110,6 +110,13 @@ def test_bad_input(run, tmp_path):
     (tmp_path / "policy.pt").unlink()
     with pytest.raises(ExportError, match="model: no such file"):
         WeightPolicy(tmp_path)
+    (tmp_path / "a_file").write_text("kept")
+    with pytest.raises(ValueError, match=rf"^out_dir: {tmp_path / 'a_file'} is a file, not a folder$"):
+        export(ExportConfig(checkpoint=str(run), format="torchscript", check=0), tmp_path / "a_file")
+    assert (tmp_path / "a_file").read_text() == "kept"
+    pytest.importorskip("onnx")
+    with pytest.raises(ValueError, match=r"^opset: torch's ONNX exporter cannot write opset 99 \(.*99\)$"):
+        export(ExportConfig(checkpoint=str(run), format="onnx", opset=99, check=0), tmp_path / "onnx")
 
 
 @pytest.mark.integration

@@ -216,6 +216,18 @@ def test_export_map_command_and_unknown_world(tmp_path, capsys):
     assert len(err) == 2 and "no such world file" in err[0] and "no such map file" in err[1]
 
 
+def test_map_commands_refuse_bad_numbers_and_a_folder_as_the_world_file(tmp_path, capsys):
+    office = str(ROOT / "worlds" / "maps" / "office.yaml")
+    assert main(["import-map", office, "--out", str(tmp_path), "--tolerance", "1"]) == 2
+    assert main(["import-map", office, "--out", str(tmp_path / "w.yaml"), "--tolerance", "nan"]) == 2
+    assert main(["export-map", "default", "--out", str(tmp_path / "m.yaml"), "--resolution", "100"]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [
+        f"error: --out: {tmp_path} is a folder; name the world file to write",
+        "error: --tolerance / --min-free-area: must be finite and >= 0, got nan / 1",
+        "error: --resolution: 100 m gives a 0 x 0 map of default's bounds; a map needs at least 2 x 2 cells"]
+    assert not (tmp_path / "w.yaml").exists() and not (tmp_path / "m.yaml").exists()
+
+
 # ------------------------------------------------------------------------------ the committed office map
 
 

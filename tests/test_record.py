@@ -265,6 +265,12 @@ def test_view_converts_and_rejects_bad_files(episode, tmp_path, capsys):
     converted = mcap_to_rrd(cut, tmp_path / "cut.rrd")
     assert 0 < len(_rrd_steps(converted)["/world/robot"]) < episode.num_steps
 
+    before = mcap.read_bytes()  # --out naming the recording itself: refused, the recording kept
+    assert view.main([str(mcap), "--out", str(tmp_path / "." / "run.mcap")]) == 2
+    assert capsys.readouterr().err == (f"error: {tmp_path / '.' / 'run.mcap'}: --out names the recording itself; "
+                                       "give the .rrd another name\n")
+    assert mcap.read_bytes() == before
+
     missing = tmp_path / "missing.mcap"
     assert view.main([str(missing)]) == 2
     err = capsys.readouterr().err

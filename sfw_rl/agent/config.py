@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 ALGORITHMS = ("sac", "td3", "ppo")
@@ -82,18 +83,24 @@ class AgentConfig:
     def validate(self) -> None:
         if self.algorithm not in ALGORITHMS:
             raise ValueError(f"agent.algorithm: expected one of {ALGORITHMS}, got {self.algorithm!r}")
-        for name in ("lr", "tau", "batch_size", "buffer_size", "updates_per_batch"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"agent.{name}: must be > 0, got {getattr(self, name)}")
+        for name in ("lr", "batch_size", "buffer_size", "updates_per_batch", "alpha_init"):
+            if not 0 < getattr(self, name) < math.inf:  # "not > 0": a NaN is refused too
+                raise ValueError(f"agent.{name}: must be > 0 and finite, got {getattr(self, name)}")
+        if not 0 < self.tau <= 1:  # the target critic moves this fraction of the way each update
+            raise ValueError(f"agent.tau: must lie in (0, 1], got {self.tau}")
+        if not self.random_decay_frames > 0:  # inf: the random-action probability never decays
+            raise ValueError(f"agent.random_decay_frames: must be > 0, got {self.random_decay_frames}")
+        if self.warmup_frames < 0:
+            raise ValueError(f"agent.warmup_frames: must be >= 0, got {self.warmup_frames}")
         if not self.hidden or min(self.hidden) <= 0:
             raise ValueError(f"agent.hidden: expected a non-empty list of layer widths > 0, got {list(self.hidden)}")
-        if self.actor_max_grad_norm < 0 or self.critic_max_grad_norm < 0:
+        if not (self.actor_max_grad_norm >= 0 and self.critic_max_grad_norm >= 0):
             raise ValueError("agent.actor_max_grad_norm / agent.critic_max_grad_norm: must be >= 0 (0 = off)")
         if self.critic_loss not in CRITIC_LOSSES:
             raise ValueError(f"agent.critic_loss: expected one of {CRITIC_LOSSES}, got {self.critic_loss!r}")
         if self.matmul_dtype not in MATMUL_DTYPES:
             raise ValueError(f"agent.matmul_dtype: expected one of {MATMUL_DTYPES}, got {self.matmul_dtype!r}")
-        if self.reward_scale <= 0:
+        if not 0 < self.reward_scale < math.inf:
             raise ValueError(f"agent.reward_scale: must be > 0, got {self.reward_scale}")
         if self.algorithm != "sac" and (self.critic_loss != "l2" or self.reward_scale != 1.0
                                         or self.matmul_dtype != "float32"):

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 from sfw_rl.constants import SFW_WEIGHTS, WEIGHT_NAMES  # action order w_d, w_h, w_v, w_o, w_s
 
@@ -55,6 +55,20 @@ class RewardConfig:
     social_scale: float = 1.0  # r_s = min(scale * social work, cap)
     social_cap: float = 1e9
 
+    def validate(self) -> None:
+        """Every coefficient finite (a NaN turns every reward into NaN, and the critic with it; only
+        ``person_range`` and ``social_cap`` may be inf: no limit) and the distances and caps > 0."""
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, float) and not (math.isfinite(v) or (v == math.inf and f.name in _MAY_BE_INF)):
+                raise ValueError(f"reward.{f.name}: must be a finite number, got {v}")
+        for name in ("local_goal_distance", "proximity_cap", "person_range", "social_cap"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"reward.{name}: must be > 0, got {getattr(self, name)}")
+
+
+_MAY_BE_INF = ("person_range", "social_cap")
+
 
 @dataclass
 class EnvConfig:
@@ -73,11 +87,16 @@ class EnvConfig:
     def validate(self, sim_dt: float, planner_rate_hz: float) -> None:
         if self.batch_size < 1:
             raise ValueError(f"env.batch_size: must be >= 1, got {self.batch_size}")
-        if self.stall_speed < 0 or self.stall_scale <= 0:
+        if not self.stall_speed >= 0 or not self.stall_scale > 0:
             raise ValueError(f"env.stall_speed / env.stall_scale: must be >= 0 / > 0, got {self.stall_speed} / "
                              f"{self.stall_scale}")
-        if self.agent_period <= 0:
-            raise ValueError(f"env.agent_period: must be > 0, got {self.agent_period}")
+        if not 0 < self.agent_period < math.inf:
+            raise ValueError(f"env.agent_period: must be > 0 and finite, got {self.agent_period}")
+        if self.people_observed < 0:
+            raise ValueError(f"env.people_observed: must be >= 0, got {self.people_observed}")
+        for name in ("people_range", "goal_distance_scale"):
+            if not 0 < getattr(self, name) < math.inf:
+                raise ValueError(f"env.{name}: must be > 0 and finite, got {getattr(self, name)}")
         plan_period = 1.0 / planner_rate_hz
         for name, value, unit in (("planner.rate_hz period", plan_period, sim_dt),
                                   ("env.agent_period", self.agent_period, plan_period)):

@@ -16,7 +16,9 @@ import hydra
 from hydra.core.config_store import ConfigStore
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
+from sfw_rl.config import user_message
 from sfw_rl.runs.checkpoint import CheckpointError
 
 from .exporter import ExportConfig, export
@@ -27,13 +29,13 @@ ConfigStore.instance().store(name="export_schema", node=ExportConfig)
 
 @hydra.main(version_base="1.3", config_path="../../conf", config_name="export")
 def main(dcfg: DictConfig) -> None:
-    cfg: ExportConfig = OmegaConf.to_object(dcfg)  # type: ignore[assignment]
     try:
+        cfg: ExportConfig = OmegaConf.to_object(dcfg)  # type: ignore[assignment]
         cfg.validate()
         out = Path(cfg.out_dir) if cfg.out_dir else Path(HydraConfig.get().runtime.output_dir)
         summary = export(cfg, out)
-    except (ValueError, CheckpointError, ExportError, KeyError) as e:
-        print(f"export: {e}", file=sys.stderr)
+    except (ValueError, CheckpointError, ExportError, KeyError, OmegaConfBaseException) as e:
+        print(f"export: {user_message(e)}", file=sys.stderr)
         sys.exit(2)
     print(json.dumps(summary, indent=1))
 

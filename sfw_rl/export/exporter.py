@@ -241,6 +241,8 @@ def export(cfg: ExportConfig, out_dir: Path) -> dict:
     actor, saved = load_policy_and_config(cfg.checkpoint)
     spec = ObservationSpec.from_config(saved)
     model = DeterministicActor(_loc_net(actor), spec).eval()
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ValueError(f"out_dir: {out_dir} is a file, not a folder")
     out_dir.mkdir(parents=True, exist_ok=True)
     example = random_observations(spec, 4)
     if cfg.format == "onnx":
@@ -251,9 +253,16 @@ def export(cfg: ExportConfig, out_dir: Path) -> dict:
         path = out_dir / "policy.onnx"
         with warnings.catch_warnings():  # the TorchScript-based exporter: no onnxscript needed for this MLP
             warnings.simplefilter("ignore")
-            torch.onnx.export(model, (example,), str(path), input_names=["observation"], output_names=["weights"],
-                              dynamic_axes={"observation": {0: "batch"}, "weights": {0: "batch"}},
-                              opset_version=cfg.opset, dynamo=False)
+            try:
+                torch.onnx.export(model, (example,), str(path), input_names=["observation"],
+                                  output_names=["weights"],
+                                  dynamic_axes={"observation": {0: "batch"}, "weights": {0: "batch"}},
+                                  opset_version=cfg.opset, dynamo=False)
+            except RuntimeError as e:
+                if "opset" not in str(e):
+                    raise
+                raise ValueError(f"opset: torch's ONNX exporter cannot write opset {cfg.opset} "
+                                 f"({str(e).splitlines()[0]})") from None
     else:
         path = out_dir / "policy.pt"
         with torch.no_grad(), warnings.catch_warnings():  # torch.jit is deprecated but still the portable format

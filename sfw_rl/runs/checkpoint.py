@@ -8,6 +8,7 @@ killed mid-write leaves the previous checkpoint intact. Loading uses ``torch.loa
 from __future__ import annotations
 
 import os
+import zipfile
 from pathlib import Path
 
 import torch
@@ -40,6 +41,15 @@ def resolve_checkpoint(path: str | Path) -> Path:
     return p / "checkpoints" if p.is_dir() and (p / "checkpoints").is_dir() else p
 
 
+def _load_failure(e: Exception) -> str:
+    """Why ``torch.load`` refused a zip archive, in a few words (a file holding code raises a paragraph
+    about ``weights_only``)."""
+    if "weights_only" in str(e):
+        return f"{type(e).__name__}: not a weights-only torch file"
+    first = (str(e).splitlines() or [""])[0][:120]
+    return f"{type(e).__name__}: {first}" if first else type(e).__name__
+
+
 def load_checkpoint(path: Path) -> dict:
     """The ``state`` dict of a checkpoint file, or of ``<folder>/latest.pt`` for a folder, plus the payload's
     ``_config`` (YAML), ``_frames`` and the file's ``_path``."""
@@ -48,11 +58,13 @@ def load_checkpoint(path: Path) -> dict:
         path = path / LATEST
     if not path.exists():
         raise CheckpointError(f"{path}: no checkpoint found")
+    if not zipfile.is_zipfile(path):  # torch.save writes a zip archive; its end record is the last thing written
+        what = "an empty file" if path.stat().st_size == 0 else "cut short, or not a torch file"
+        raise CheckpointError(f"{path}: corrupt or unreadable checkpoint ({what})")
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as e:  # torch raises many types for a damaged zip/pickle
-        raise CheckpointError(f"{path}: corrupt or unreadable checkpoint ({type(e).__name__}: "
-                              f"{str(e).splitlines()[0][:120]})") from None
+        raise CheckpointError(f"{path}: corrupt or unreadable checkpoint ({_load_failure(e)})") from None
     if not isinstance(payload, dict) or payload.get("format") != 1 or "state" not in payload:
         raise CheckpointError(f"{path}: not an sfw_rl checkpoint (missing format/state)")
     return payload["state"] | {"_config": payload.get("config", ""), "_path": str(path),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 ROBOT_MODES = ("obstacle", "agent", "both", "ignore")
@@ -60,8 +61,13 @@ class SimConfig:
 
     def validate(self) -> None:
         """Refuse settings that would silently break the physics (called by the simulator)."""
-        if self.dt <= 0:
-            raise ValueError(f"sim.dt: must be > 0, got {self.dt}")
+        # "not x > 0" rather than "x <= 0": a NaN fails every comparison and must be refused too
+        for name in ("dt", "goal_tolerance", "map_resolution"):
+            if not 0 < getattr(self, name) < math.inf:
+                raise ValueError(f"sim.{name}: must be > 0 and finite, got {getattr(self, name)}")
+        if self.lidar.beams < 1 or self.lidar.sectors < 1:
+            raise ValueError(f"sim.lidar.beams / sim.lidar.sectors: must be >= 1, got {self.lidar.beams} / "
+                             f"{self.lidar.sectors}")
         if self.people.robot_mode not in ROBOT_MODES:
             raise ValueError(f"sim.people.robot_mode: expected one of {ROBOT_MODES}, got {self.people.robot_mode!r}")
         if self.lidar.beams % self.lidar.sectors:
@@ -72,7 +78,8 @@ class SimConfig:
             raise ValueError("sim.people: robot_clearance must be >= 0 and robot_evasion finite, got "
                              f"{self.people.robot_clearance!r}, {self.people.robot_evasion!r}")
         for name in ("radius", "v_max", "w_max", "acc_v", "acc_w"):
-            if getattr(self.robot, name) <= 0:
-                raise ValueError(f"sim.robot.{name}: must be > 0, got {getattr(self.robot, name)}")
-        if self.lidar.max_range <= 0 or self.lidar.noise_std < 0:
-            raise ValueError("sim.lidar: max_range must be > 0 and noise_std >= 0")
+            if not 0 < getattr(self.robot, name) < math.inf:
+                raise ValueError(f"sim.robot.{name}: must be > 0 and finite, got {getattr(self.robot, name)}")
+        if not 0 < self.lidar.max_range < math.inf or not self.lidar.noise_std >= 0:
+            raise ValueError(f"sim.lidar: max_range must be > 0 and noise_std >= 0, got {self.lidar.max_range} / "
+                             f"{self.lidar.noise_std}")

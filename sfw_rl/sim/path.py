@@ -31,6 +31,11 @@ _PATHS: OrderedDict[tuple, np.ndarray] = OrderedDict()
 _PATHS_MAX = 8192
 
 
+def _xy(p) -> tuple[float, ...]:
+    """A point as plain rounded floats (numpy's scalars print as ``np.float64(...)``)."""
+    return tuple(round(float(v), 2) for v in np.asarray(p)[:2])
+
+
 class PathError(RuntimeError):
     """No collision-free global path exists between a start and a goal."""
 
@@ -127,7 +132,7 @@ class GridPlanner:
         fs, fg = self._nearest_free(s, free), self._nearest_free(g, free)
         if fs is None or fg is None:
             which = "start" if fs is None else "goal"
-            raise PathError(f"global path: {which} {tuple(np.round(start if fs is None else goal, 2))} "
+            raise PathError(f"global path: {which} {_xy(start if fs is None else goal)} "
                             "has no free cell nearby")
         h, w = self.free.shape
         gr, gc = fg
@@ -166,8 +171,7 @@ class GridPlanner:
                         push(heap, (ng + hypot(nr - gr, nc - gc), ng, nr, nc))
         goal_index = gr * w + gc
         if not math.isfinite(best[goal_index]):
-            raise PathError(f"global path: no collision-free path from {tuple(np.round(start[:2], 2))} "
-                            f"to {tuple(np.round(goal[:2], 2))}")
+            raise PathError(f"global path: no collision-free path from {_xy(start)} to {_xy(goal)}")
         cells = [fg]
         idx = parent[goal_index]
         while idx >= 0:

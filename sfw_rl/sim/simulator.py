@@ -185,8 +185,12 @@ class Simulator:
         scale = self._uniform(keys, (n, p), bk.speed_lo[sc].unsqueeze(-1), bk.speed_hi[sc].unsqueeze(-1))
         delay = bk.ped_delay[sc] + self._uniform(keys, (n, p), 0.0, bk.delay_jitter[sc].unsqueeze(-1))
 
-        paths = [self.planner.plan(s, g) for s, g in zip(start_xy.cpu().double().numpy(),
-                                                          goal.cpu().double().numpy(), strict=True)]
+        paths = []
+        for s, g, k in zip(start_xy.cpu().double().numpy(), goal.cpu().double().numpy(), sc.tolist(), strict=True):
+            try:
+                paths.append(self.planner.plan(s, g))
+            except PathError as e:  # a world file's goal walled off from its start: say which scenario
+                raise PathError(f"scenario {bk.names[k]!r}: {e}") from None
         new_path, new_len = pad_paths(paths, self.device)
 
         st = self.state

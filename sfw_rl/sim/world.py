@@ -145,6 +145,11 @@ def inside_circles(xy: np.ndarray, circles: np.ndarray) -> np.ndarray:
 # parsing helpers: each raises WorldError naming file and field
 
 
+def _kind(v: Any) -> str:
+    """What a YAML value is, in a user's words (an empty entry is ``null``)."""
+    return "nothing (null)" if v is None else f"{type(v).__name__} {v!r}"[:80]
+
+
 class _Ctx:
     def __init__(self, source: str):
         self.source = source
@@ -154,7 +159,7 @@ class _Ctx:
 
     def require(self, d: dict, key: str, where: str) -> Any:
         if not isinstance(d, dict):
-            raise self.fail(where, f"expected a mapping, got {type(d).__name__}")
+            raise self.fail(where, f"expected a mapping, got {_kind(d)}")
         if key not in d:
             raise self.fail(f"{where}.{key}" if where else key, "missing required field")
         return d[key]
@@ -174,6 +179,8 @@ class _Ctx:
         return tuple(self.number(x, f"{where}[{i}]") for i, x in enumerate(v))
 
     def check_keys(self, d: dict, allowed: set[str], where: str) -> None:
+        if not isinstance(d, dict):  # a null, a number or a list where a mapping belongs
+            raise self.fail(where, f"expected a mapping, got {_kind(d)}")
         unknown = set(d) - allowed
         if unknown:
             raise self.fail(
@@ -327,12 +334,17 @@ def _parse_pedestrian(ctx: _Ctx, spec: Any, where: str) -> PedestrianSpec:
     )
 
 
+def _point(xy: np.ndarray) -> tuple[float, ...]:
+    """A point as plain rounded floats (numpy's scalars print as ``np.float64(...)``)."""
+    return tuple(round(float(v), 3) for v in xy)
+
+
 def _check_free(ctx: _Ctx, world: World, xy, radius: float, where: str) -> None:
     xy = np.asarray(xy, dtype=np.float64)
     if not world.inside_bounds(xy):
-        raise ctx.fail(where, f"{tuple(xy.round(3))} lies outside the map bounds {world.bounds}")
+        raise ctx.fail(where, f"{_point(xy)} lies outside the map bounds {world.bounds}")
     if world.inside_solid(xy) or world.clearance(xy) < radius:
-        raise ctx.fail(where, f"{tuple(xy.round(3))} lies inside a wall or obstacle (clearance < {radius} m)")
+        raise ctx.fail(where, f"{_point(xy)} lies inside a wall or obstacle (clearance < {radius} m)")
 
 
 def parse_world(data: Any, source: str = "<world>", robot_radius: float = DEFAULT_ROBOT_RADIUS) -> World:
@@ -421,6 +433,8 @@ def load_world(name_or_path: str | Path, robot_radius: float = DEFAULT_ROBOT_RAD
     path = resolve_world_path(name_or_path)
     try:
         data = yaml.safe_load(path.read_text())
+    except UnicodeDecodeError:
+        raise WorldError(f"{path}: <yaml>: not a text file (not UTF-8)") from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else "<yaml>"

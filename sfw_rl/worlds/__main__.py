@@ -15,6 +15,7 @@ Unknown worlds or scenarios, and bad map files, fail with one line on stderr and
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -111,13 +112,24 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         if args.command == "import-map":
+            if not (0 <= args.tolerance < math.inf and 0 <= args.min_free_area < math.inf):
+                raise WorldError(f"--tolerance / --min-free-area: must be finite and >= 0, got {args.tolerance:g} / "
+                                 f"{args.min_free_area:g}")
+            if args.out.is_dir():
+                raise WorldError(f"--out: {args.out} is a folder; name the world file to write")
             print(import_map(args.map, args.out, args.name, args.tolerance, args.min_free_area,
                              scenarios=args.scenarios))
             return 0
         if args.command == "export-map":
-            if not args.resolution > 0:
+            if not 0 < args.resolution < math.inf:
                 raise WorldError(f"--resolution: must be > 0, got {args.resolution:g}")
-            print(*export_map(load_world(args.world), args.out, args.resolution), sep="\n")
+            world = load_world(args.world)
+            x0, y0, x1, y1 = world.bounds
+            cells = (round((x1 - x0) / args.resolution), round((y1 - y0) / args.resolution))
+            if min(cells) < 2:  # what import-map (and map_server) need back
+                raise WorldError(f"--resolution: {args.resolution:g} m gives a {cells[0]} x {cells[1]} map of "
+                                 f"{world.name}'s bounds; a map needs at least 2 x 2 cells")
+            print(*export_map(world, args.out, args.resolution), sep="\n")
             return 0
         if args.command == "list":
             return _list()

@@ -115,6 +115,8 @@ def render(world: World, scenarios: Sequence[Scenario], out: str | Path,
     fig.suptitle("\n".join(textwrap.wrap(title or world.description, int(16 * panel * cols))), fontsize=10)
     fig.tight_layout()
     out = Path(out)
+    if not out.suffix:  # matplotlib would add .png itself, and the path returned would not exist
+        out = out.with_suffix(".png")
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out)
     return out
