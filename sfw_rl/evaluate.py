@@ -32,6 +32,7 @@ from sfw_rl.results.report import write_report
 from sfw_rl.runs.checkpoint import CheckpointError
 from sfw_rl.runs.policy_io import OBSERVATION_ENV_KEYS, load_policy_and_config
 from sfw_rl.sim.path import PathError
+from sfw_rl.sim.simulator import check_world_scenarios_reachable
 from sfw_rl.sim.world import Scenario, World
 from sfw_rl.worlds.generator import resolve_scenarios
 
@@ -167,6 +168,8 @@ def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
                                  f"settings than {cfg.policy_paths()[0]}; evaluate them in separate runs")
     start = time.perf_counter()
     groups = resolve_scenarios(cfg.scenario, cfg.sim.robot.radius)
+    for world, scenarios in groups:  # a walled-off goal of a world file: refused before any episode runs
+        check_world_scenarios_reachable(world, scenarios, cfg.sim)
     names = [sc.name for _, scenarios in groups for sc in scenarios]
     unknown = [e for e in cfg.plot_episodes if e not in names]
     if unknown:  # refused now, not discovered as a missing plot once every episode has run

@@ -51,6 +51,7 @@ from sfw_rl.runs.held_out import (
 from sfw_rl.runs.logging_utils import make_logger
 from sfw_rl.runs.workers import available_cores, start_worker_server, use_worker_start_method
 from sfw_rl.sim.path import PathError
+from sfw_rl.sim.simulator import check_world_scenarios_reachable
 from sfw_rl.worlds.generator import resolve_scenarios
 
 register()
@@ -163,6 +164,8 @@ class Trainer:
         self.parts = train_parts(cfg, available_cores() if scenario_processes is None else scenario_processes)
         # the held-out sets before anything is written into the run folder: a bad one leaves no half run
         self.eval_sets = eval_parts(cfg)
+        for parts in [self.parts, *(p for p, _ in self.eval_sets)]:
+            check_world_scenarios_reachable(parts.world, parts.scenarios, cfg.sim)
         probe: EnvBase = make_env(self.parts, cfg.device)
         self.obs_size = probe.obs_size
         self.action_spec = probe.action_spec

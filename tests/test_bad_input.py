@@ -23,7 +23,7 @@ from omegaconf.errors import MissingMandatoryValue
 from sfw_rl.config import register, user_message, validate_train
 from sfw_rl.sim.config import SimConfig
 from sfw_rl.sim.path import PathError
-from sfw_rl.sim.simulator import Simulator
+from sfw_rl.sim.simulator import Simulator, check_world_scenarios_reachable
 from sfw_rl.sim.world import WorldError, load_world, parse_world
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -87,6 +87,18 @@ def test_a_walled_off_goal_names_its_scenario():
                               "to (13.0, 4.0)")
 
 
+def test_a_walled_off_goal_of_a_world_file_is_found_before_any_reset(tmp_path):
+    (tmp_path / "walled.yaml").write_text(yaml.safe_dump(WALLED))
+    world = load_world(tmp_path / "walled.yaml")
+    with pytest.raises(PathError) as err:
+        check_world_scenarios_reachable(world, None, SimConfig())
+    assert str(err.value) == (f"{tmp_path / 'walled.yaml'}: scenarios.cut_off: global path: no collision-free "
+                              "path from (1.0, 4.0) to (13.0, 4.0)")
+    check_world_scenarios_reachable(load_world("default"), None, SimConfig())  # every shipped world passes
+    check_world_scenarios_reachable(load_world("paper_train"), None, SimConfig())
+    check_world_scenarios_reachable(load_world("paper_test"), None, SimConfig())
+
+
 def config(*overrides: str):
     register()
     with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
@@ -148,6 +160,21 @@ def test_an_unknown_plot_episode_is_refused_before_any_episode_runs(tmp_path):
     assert str(err.value) == ("plot_episodes: 'nope' is not an evaluated episode (these are: crossing, passing, "
                               "overtaking, to_north)")
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(("overrides", "message"), [
+    ({"num_scenarios": -1}, "scenario.num_scenarios: must be >= 0, got -1"),
+    ({"num_scenarios": 0, "include_world_scenarios": False, "generator": {"holdout": []}},
+     "scenario.num_scenarios: 0 generated and no scenario of default included (scenario.include_world_scenarios"
+     "=false, or all held out): an empty set"),
+    ({"source": "crowd", "num_scenarios": 0}, "scenario.num_scenarios: a crowd set needs >= 1 scenario, got 0"),
+])
+def test_an_empty_or_negative_scenario_set_names_the_count(overrides, message):
+    from sfw_rl.worlds.generator import resolve_scenarios
+
+    with pytest.raises(ValueError) as err:
+        resolve_scenarios({"world": "default", **overrides})
+    assert str(err.value) == message
 
 
 def test_user_message_is_one_line_without_key_error_quotes():
@@ -220,5 +247,11 @@ def test_setup_errors_of_train_and_evaluate_are_one_line(tmp_path):
     r = _run(tmp_path, "sfw_rl.evaluate", f"scenario.world={tmp_path / 'walled.yaml'}", "plots=false",
              f"hydra.run.dir={out}")
     assert r.returncode == 2
-    assert r.stderr.strip().splitlines()[-1] == ("evaluate: scenario 'cut_off': global path: no collision-free "
-                                                 "path from (1.0, 4.0) to (13.0, 4.0)")
+    assert r.stderr.strip().splitlines()[-1] == (f"evaluate: {tmp_path / 'walled.yaml'}: scenarios.cut_off: global "
+                                                 "path: no collision-free path from (1.0, 4.0) to (13.0, 4.0)")
+    r = _run(tmp_path, "sfw_rl.train", "+experiment=smoke", "scenario.source=named",
+             f"scenario.world={tmp_path / 'walled.yaml'}", "evaluation.scenario.source=named",
+             "evaluation.scenario.world=default", f"hydra.run.dir={tmp_path / 'run2'}")
+    assert r.returncode == 2 and not (tmp_path / "run2").exists()
+    assert r.stderr.strip().splitlines()[-1] == (f"config error: {tmp_path / 'walled.yaml'}: scenarios.cut_off: "
+                                                 "global path: no collision-free path from (1.0, 4.0) to (13.0, 4.0)")

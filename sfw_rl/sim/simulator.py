@@ -422,6 +422,27 @@ class Simulator:
         return [st.path[i, : int(st.path_len[i])].cpu().numpy() for i in range(self.batch_size)]
 
 
+def check_world_scenarios_reachable(world: World, scenarios: Sequence[str | Scenario] | None,
+                                    cfg: SimConfig) -> None:
+    """Refuse, in one line naming the world file and scenario, a scenario of the world file (not a generated
+    one: the generator keeps only reachable goals) whose goal no global path reaches from its start.
+
+    Otherwise a walled-off goal is only found at the first reset that draws it, which in a training is
+    a collector worker's, after the first evaluations. One A* per hand-made scenario (~10 ms each)."""
+    chosen = list(world.scenarios.values()) if scenarios is None else [
+        world.scenario(s) if isinstance(s, str) else s for s in scenarios]
+    own = [s for s in chosen if world.scenarios.get(s.name) == s]
+    if not own:
+        return
+    planner = GridPlanner(build_world_tensors(world, "cpu", cfg.map_resolution), cfg.robot.radius,
+                          cfg.path.resolution, cfg.path.clearance_weight, cfg.path.clearance_scale)
+    for s in own:
+        try:
+            planner.plan(np.asarray(s.start[:2], dtype=np.float64), np.asarray(s.goal, dtype=np.float64))
+        except PathError as e:
+            raise PathError(f"{world.path or world.name}: scenarios.{s.name}: {e}") from None
+
+
 def _nearest_on_batched_circle(points: Tensor, circle: Tensor) -> Tensor:
     """Closest point on one circle per row: points [B,P,2], circle [B,1,3] -> [B,P,1,2]."""
     c = circle[:, :, :2]  # [B,1,2]

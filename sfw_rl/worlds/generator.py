@@ -751,6 +751,8 @@ def resolve_scenarios(cfg: ScenarioConfig | DictConfig | dict[str, Any],
     """The scenario set a ``scenario`` config names, grouped by world (one simulator per world).
     ``processes``: how many processes may generate a set that is not on disk yet (:meth:`ScenarioGenerator.sample`)."""
     cfg = scenario_config(cfg)
+    if cfg.source in ("generator", "crowd") and cfg.num_scenarios < 0:
+        raise ValueError(f"scenario.num_scenarios: must be >= 0, got {cfg.num_scenarios}")
     if cfg.source == "generator":
         world = _load(cfg.world, robot_radius)
         scenarios = cached_scenarios(  # generated once, then read from disk (sfw_rl/worlds/scenario_cache.py)
@@ -759,8 +761,13 @@ def resolve_scenarios(cfg: ScenarioConfig | DictConfig | dict[str, Any],
                                                                                 processes))
         if cfg.include_world_scenarios:
             scenarios += [s for name, s in world.scenarios.items() if name not in cfg.generator.holdout]
+        if not scenarios:
+            raise ValueError(f"scenario.num_scenarios: 0 generated and no scenario of {world.name} included "
+                             "(scenario.include_world_scenarios=false, or all held out): an empty set")
         return [(world, scenarios)]
     if cfg.source == "crowd":
+        if cfg.num_scenarios < 1:
+            raise ValueError(f"scenario.num_scenarios: a crowd set needs >= 1 scenario, got {cfg.num_scenarios}")
         world = _load(cfg.world, robot_radius)
         return [(world, CrowdGenerator(world, cfg.crowd, robot_radius).sample(cfg.num_scenarios, cfg.seed))]
     if cfg.source != "named":
