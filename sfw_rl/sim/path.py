@@ -19,6 +19,7 @@ import torch
 from torch import Tensor
 
 from .maps import WorldTensors
+from .world import plain_point
 
 _SQRT2 = math.sqrt(2.0)
 _MOVES = [(-1, -1, _SQRT2), (-1, 0, 1.0), (-1, 1, _SQRT2), (0, -1, 1.0), (0, 1, 1.0), (1, -1, _SQRT2),
@@ -29,11 +30,6 @@ _MOVES = [(-1, -1, _SQRT2), (-1, 0, 1.0), (-1, 1, _SQRT2), (0, -1, 1.0), (0, 1, 
 # entry): training resets jitter their starts, so most of their entries are never asked for again
 _PATHS: OrderedDict[tuple, np.ndarray] = OrderedDict()
 _PATHS_MAX = 8192
-
-
-def _xy(p) -> tuple[float, ...]:
-    """A point as plain rounded floats (numpy's scalars print as ``np.float64(...)``)."""
-    return tuple(round(float(v), 2) for v in np.asarray(p)[:2])
 
 
 class PathError(RuntimeError):
@@ -132,7 +128,8 @@ class GridPlanner:
         fs, fg = self._nearest_free(s, free), self._nearest_free(g, free)
         if fs is None or fg is None:
             which = "start" if fs is None else "goal"
-            raise PathError(f"global path: {which} {_xy(start if fs is None else goal)} "
+            where = plain_point(np.asarray(start if fs is None else goal)[:2], 2)
+            raise PathError(f"global path: {which} {where} "
                             "has no free cell nearby")
         h, w = self.free.shape
         gr, gc = fg
@@ -171,7 +168,8 @@ class GridPlanner:
                         push(heap, (ng + hypot(nr - gr, nc - gc), ng, nr, nc))
         goal_index = gr * w + gc
         if not math.isfinite(best[goal_index]):
-            raise PathError(f"global path: no collision-free path from {_xy(start)} to {_xy(goal)}")
+            raise PathError(f"global path: no collision-free path from {plain_point(start[:2], 2)} "
+                            f"to {plain_point(goal[:2], 2)}")
         cells = [fg]
         idx = parent[goal_index]
         while idx >= 0:

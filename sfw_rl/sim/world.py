@@ -334,17 +334,17 @@ def _parse_pedestrian(ctx: _Ctx, spec: Any, where: str) -> PedestrianSpec:
     )
 
 
-def _point(xy: np.ndarray) -> tuple[float, ...]:
-    """A point as plain rounded floats (numpy's scalars print as ``np.float64(...)``)."""
-    return tuple(round(float(v), 3) for v in xy)
+def plain_point(xy: Any, digits: int = 3) -> tuple[float, ...]:
+    """A point for a message: plain rounded floats (numpy's scalars print as ``np.float64(...)``)."""
+    return tuple(round(float(v), digits) for v in np.asarray(xy).ravel())
 
 
 def _check_free(ctx: _Ctx, world: World, xy, radius: float, where: str) -> None:
     xy = np.asarray(xy, dtype=np.float64)
     if not world.inside_bounds(xy):
-        raise ctx.fail(where, f"{_point(xy)} lies outside the map bounds {world.bounds}")
+        raise ctx.fail(where, f"{plain_point(xy)} lies outside the map bounds {world.bounds}")
     if world.inside_solid(xy) or world.clearance(xy) < radius:
-        raise ctx.fail(where, f"{_point(xy)} lies inside a wall or obstacle (clearance < {radius} m)")
+        raise ctx.fail(where, f"{plain_point(xy)} lies inside a wall or obstacle (clearance < {radius} m)")
 
 
 def parse_world(data: Any, source: str = "<world>", robot_radius: float = DEFAULT_ROBOT_RADIUS) -> World:
