@@ -23,6 +23,9 @@ planner:
   device: ${device}
 
 hydra:
+  callbacks:
+    keep_old_run_folder:  # a refused hydra.run.dir=<old run> leaves the old run's .hydra/ as it was
+      _target_: sfw_rl.runs.hydra_callbacks.KeepOldRunFolder
   run:
     dir: outputs/${name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

@@ -39,7 +39,15 @@ from sfw_rl.config import TrainConfig, register, user_message, validate_train
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
 from sfw_rl.results.metrics import json_safe
 from sfw_rl.runs.background_eval import BackgroundEvaluator, EvalTask
-from sfw_rl.runs.checkpoint import BEST, LATEST, CheckpointError, load_checkpoint, resolve_checkpoint, save_checkpoint
+from sfw_rl.runs.checkpoint import (
+    BEST,
+    LATEST,
+    CheckpointError,
+    load_checkpoint,
+    refuse_overwrite,
+    resolve_checkpoint,
+    save_checkpoint,
+)
 from sfw_rl.runs.held_out import (
     BASELINE,
     EVAL,
@@ -544,19 +552,6 @@ def refuse_resume_source(path: str) -> None:
         what = "only an actor (a best.pt)" if "actor" in state else "no trainer state"
         raise CheckpointError(f"{state['_path']}: holds {what}; resume= needs a run folder or its "
                               f"checkpoints/{LATEST}")
-
-
-def refuse_overwrite(run_dir: Path, resume: str | None) -> None:
-    """A new run must not write into a folder that already holds one (``hydra.run.dir`` set to an old run):
-    its checkpoints and replay buffer would be replaced. Resuming that very run in place is allowed."""
-    folder = run_dir / "checkpoints"
-    held = [folder / n for n in (LATEST, BEST) if (folder / n).exists()]
-    if not held:
-        return
-    if resume and resolve_checkpoint(resume).resolve() in (folder.resolve(), (folder / LATEST).resolve()):
-        return
-    raise CheckpointError(f"{run_dir}: already holds a run ({held[0].name}); continue it with resume={run_dir}, "
-                          "or choose another hydra.run.dir")
 
 
 def discard_run_dir(run_dir: Path) -> None:

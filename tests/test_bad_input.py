@@ -199,20 +199,22 @@ def _digests(folder: Path) -> dict[str, str]:
 
 @pytest.mark.integration
 def test_a_new_run_never_overwrites_an_old_one(tmp_path):
-    """``hydra.run.dir`` set to an old run's folder: refused, every file of the old run unchanged but
-    Hydra's own ``.hydra/`` (written before the app starts); resuming it in place still works."""
+    """``hydra.run.dir`` set to an old run's folder: refused, every file of the old run unchanged (Hydra's
+    own ``.hydra/`` too: the run-start callback keeps Hydra from writing it); resuming it in place still
+    works."""
     run = tmp_path / "old"
     small = ["+experiment=smoke", "collector.total_frames=64", "evaluation.baseline=false",
              "evaluation.at_start=false", "logger=none", f"hydra.run.dir={run}"]
     first = _run(tmp_path, "sfw_rl.train", *small)
     assert first.returncode == 0, first.stderr[-2000:]
-    before = {k: v for k, v in _digests(run).items() if not k.startswith(".hydra")}
+    before = _digests(run)
+    assert ".hydra/config.yaml" in before
     again = _run(tmp_path, "sfw_rl.train", *small, "seed=5")
     assert again.returncode == 2
     assert again.stderr.strip().splitlines()[-1] == (
         f"config error: {run}: already holds a run (latest.pt); continue it with resume={run}, or choose "
         "another hydra.run.dir")
-    assert {k: v for k, v in _digests(run).items() if not k.startswith(".hydra")} == before
+    assert _digests(run) == before
     # resume= an actor-only best.pt: refused, naming what it holds; a new folder is left behind for neither
     new = tmp_path / "new"
     best = _run(tmp_path, "sfw_rl.train", "+experiment=smoke", f"resume={run / 'checkpoints' / 'best.pt'}",

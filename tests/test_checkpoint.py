@@ -7,8 +7,10 @@ import zipfile
 
 import pytest
 import torch
+from omegaconf import OmegaConf
 
-from sfw_rl.runs.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from sfw_rl.runs.checkpoint import CheckpointError, load_checkpoint, refuse_overwrite, save_checkpoint
+from sfw_rl.runs.hydra_callbacks import KeepOldRunFolder
 
 
 class NotAllowed:
@@ -99,3 +101,42 @@ def test_missing_checkpoint(tmp_path):
         load_checkpoint(tmp_path)
     with pytest.raises(CheckpointError, match=r"nothing\.pt: no checkpoint found$"):
         load_checkpoint(tmp_path / "nothing.pt")
+
+
+def test_a_new_run_is_refused_in_a_folder_that_holds_a_run(tmp_path):
+    """``refuse_overwrite``: a folder with a latest.pt or a best.pt is refused, naming the file it holds,
+    unless ``resume`` names that run (the folder, its checkpoints/ or its latest.pt); anything else passes."""
+    run = tmp_path / "run"
+    refuse_overwrite(run, None)  # no folder yet
+    (run / "checkpoints").mkdir(parents=True)
+    refuse_overwrite(run, None)  # a folder with nothing in checkpoints/
+    save_checkpoint(run / "checkpoints", {"actor": {}}, "", frames=1, name="best.pt")
+    with pytest.raises(CheckpointError, match=r"already holds a run \(best\.pt\); continue it with resume="):
+        refuse_overwrite(run, None)
+    save_checkpoint(run / "checkpoints", {"agent": {}}, "", frames=1)
+    with pytest.raises(CheckpointError, match=rf"^{run}: already holds a run \(latest\.pt\)"):
+        refuse_overwrite(run, None)
+    other = tmp_path / "other"
+    save_checkpoint(other / "checkpoints", {"agent": {}}, "", frames=1)
+    with pytest.raises(CheckpointError):
+        refuse_overwrite(run, str(other))  # resuming another run does not make this folder free
+    for resume in (run, run / "checkpoints", run / "checkpoints" / "latest.pt"):
+        refuse_overwrite(run, str(resume))
+
+
+def test_the_run_start_callback_keeps_hydra_out_of_an_old_run(tmp_path):
+    """Where the app will refuse the folder, the callback sets ``hydra.output_subdir`` to None (Hydra then
+    writes no ``.hydra/``); a new folder or a resume in place keeps Hydra's default."""
+    run = tmp_path / "run"
+
+    def subdir_after(resume):
+        cfg = OmegaConf.create({"resume": resume, "hydra": {"run": {"dir": str(run)}, "output_subdir": ".hydra"}})
+        OmegaConf.set_readonly(cfg.hydra, True)  # as Hydra hands it over
+        KeepOldRunFolder().on_run_start(config=cfg)
+        return cfg.hydra.output_subdir
+
+    assert subdir_after(None) == ".hydra"  # nothing there yet
+    save_checkpoint(run / "checkpoints", {"agent": {}}, "", frames=1)
+    assert subdir_after(None) is None
+    assert subdir_after(str(tmp_path / "missing")) is None  # a bad resume= there: refused too
+    assert subdir_after(str(run)) == ".hydra"

@@ -1,0 +1,34 @@
+"""Hydra callbacks of ``python -m sfw_rl.train``.
+
+Hydra writes ``.hydra/`` (config, overrides) into the run folder before the app starts, so the app's own
+refusal of ``hydra.run.dir=<an old run>`` (:func:`sfw_rl.runs.checkpoint.refuse_overwrite`) would come
+after the old run's record of its config was replaced. This callback makes the same check first and,
+where the app will refuse, tells Hydra not to write ``.hydra/`` at all: a refused run changes no file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig, OmegaConf, open_dict, read_write
+
+from sfw_rl.runs.checkpoint import refuse_overwrite
+
+
+class KeepOldRunFolder(Callback):
+    """``on_run_start``: no ``.hydra/`` written into a folder that holds another run (single runs only;
+    a sweep's jobs each get a folder of their own)."""
+
+    def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
+        try:
+            run_dir = Path(str(OmegaConf.select(config, "hydra.run.dir")))
+            resume = OmegaConf.select(config, "resume")
+        except Exception:  # an interpolation only the job can resolve: leave it to the app's own check
+            return
+        try:
+            refuse_overwrite(run_dir, None if resume is None else str(resume))
+        except Exception:  # the app refuses this run with one line; keep Hydra's hands off the old one
+            with read_write(config.hydra), open_dict(config.hydra):
+                config.hydra.output_subdir = None
