@@ -184,12 +184,31 @@ class EvaluateConfig(TaskConfig):
     # the weight sets oracle_static picks from (sfw_rl/baselines.py)
     oracle_grid: list[list[float]] = field(default_factory=default_oracle_grid)
     n_boot: int = 1000
+    # a method to compare every other one with, run by run (sfw_sac@<i> for one of several seeds): the
+    # report adds each method's paired difference to it (sfw_rl/results/paired.py)
+    compare_to: str | None = None
     plots: bool = True
     suite_name: str = "custom"  # set by the suite group (e.g. suite=paper)
     plot_episodes: list[str] = field(default_factory=list)  # empty = the first four
 
     def policy_paths(self) -> list[str]:
         return ([self.checkpoint] if self.checkpoint else []) + list(self.checkpoints)
+
+    def validate_compare_to(self) -> None:
+        """``compare_to`` must name a method this evaluation runs, as the report will name it."""
+        if self.compare_to is None:
+            return
+        base, at, k = self.compare_to.partition("@")
+        n = len(self.policy_paths())
+        if base not in self.methods:
+            raise ValueError(f"compare_to: {self.compare_to!r} is not one of the evaluated methods "
+                             f"({', '.join(self.methods)})")
+        if base == "sfw_sac" and n > 1 and not (at and k.isdigit() and int(k) < n):
+            raise ValueError(f"compare_to: sfw_sac runs once per checkpoint here; name one of sfw_sac@0 ... "
+                             f"sfw_sac@{n - 1}")
+        if at and not (base == "sfw_sac" and n > 1):
+            raise ValueError(f"compare_to: {self.compare_to!r}: only sfw_sac with several checkpoints is run as "
+                             "<method>@<i>")
 
     def validate(self) -> None:
         unknown = [m for m in self.methods if m not in METHODS]
@@ -202,6 +221,7 @@ class EvaluateConfig(TaskConfig):
             raise ValueError(f"runs: must be >= 1, got {self.runs}")
         if self.n_boot < 1:  # checked now, not after every episode has run
             raise ValueError(f"n_boot: must be >= 1, got {self.n_boot}")
+        self.validate_compare_to()
         validate_device(self.device, {"threads": self.threads})
         if len(self.static_best) != 5 or any(w < 0 for w in self.static_best):
             raise ValueError(f"static_best: expected 5 weights >= 0, got {list(self.static_best)}")

@@ -1,6 +1,7 @@
 """The evaluation app: single-scenario runs, the table, reproducibility, bad input."""
 
 import csv
+import json
 import math
 import os
 import subprocess
@@ -76,12 +77,19 @@ def test_same_seed_same_table_and_plots(tmp_path):
     tables = []
     for i in range(2):
         out = tmp_path / f"run{i}"
-        r = run_eval(tmp_path, "methods=[dwa,sfw]", "runs=2", "scenario=passing", "n_boot=200",
+        r = run_eval(tmp_path, "methods=[dwa,sfw]", "runs=2", "scenario=passing", "n_boot=200", "compare_to=dwa",
                      f"hydra.run.dir={out}")
         assert r.returncode == 0, r.stderr[-3000:]
         text = (out / "table.csv").read_text()
         tables.append(text)
         check_table_against_runs(out)
+        # compare_to: sfw - dwa run by run, from runs.csv (one episode: the mean over its two runs)
+        runs = {(r["method"], r["run"]): r for r in csv.DictReader(open(out / "runs.csv"))}
+        want = _mean([100.0 * ((runs[("sfw", k)]["success"] == "True") - (runs[("dwa", k)]["success"] == "True"))
+                      for k in ("0", "1")])
+        paired = json.loads((out / "summary.json").read_text())["paired"]
+        assert paired["reference"] == "dwa" and paired["methods"]["sfw"]["success"][0] == pytest.approx(want)
+        assert "**Paired difference to dwa**" in r.stdout
         runs = list(csv.DictReader(open(out / "runs.csv")))
         assert sorted((r["method"], r["run"]) for r in runs) == [("dwa", "0"), ("dwa", "1"), ("sfw", "0"), ("sfw", "1")]
         assert (out / "proxemics.png").stat().st_size > 1000

@@ -61,7 +61,8 @@ def _results():
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
-    cfg = SimpleNamespace(suite_name="hand", runs=3, n_boot=200, seed=0, plots=False, plot_episodes=None)
+    cfg = SimpleNamespace(suite_name="hand", runs=3, n_boot=200, seed=0, plots=False, plot_episodes=None,
+                          compare_to=None)
     summary = write_report(cfg, _results(), out, elapsed=1.0)
     table = {(r["episode"], r["method"]): r for r in csv.DictReader(open(out / "table.csv"))}
     return out, summary, table
@@ -122,7 +123,8 @@ def test_one_run_per_episode_resamples_the_episodes(tmp_path):
                           batch=SimpleNamespace(success=full.batch.success[first],
                                                 collision=full.batch.collision[first],
                                                 timeout=full.batch.timeout[first]))
-    cfg = SimpleNamespace(suite_name="hand", runs=1, n_boot=400, seed=0, plots=False, plot_episodes=None)
+    cfg = SimpleNamespace(suite_name="hand", runs=1, n_boot=400, seed=0, plots=False, plot_episodes=None,
+                          compare_to=None)
     write_report(cfg, [one], tmp_path, elapsed=1.0)
     table = {(r["episode"], r["method"]): r for r in csv.DictReader(open(tmp_path / "table.csv"))}
     # sfw's run 0: crossing PL 8, passing PL 5 -> the interval spans the two episodes' values
@@ -246,7 +248,8 @@ def test_several_policies_get_a_row_over_seeds(tmp_path):
     # (66.67 + 33.33) / 2 = 50 and (0 + 66.67) / 2 = 33.33; over seeds: mean 41.67, sd 11.785, t(1) = 12.706
     res = _results()
     res[0].methods = ["sfw_sac@0" if m == "sfw" else "sfw_sac@1" for m in res[0].methods]
-    cfg = SimpleNamespace(suite_name="hand", runs=3, n_boot=200, seed=0, plots=False, plot_episodes=None)
+    cfg = SimpleNamespace(suite_name="hand", runs=3, n_boot=200, seed=0, plots=False, plot_episodes=None,
+                          compare_to=None)
     summary = write_report(cfg, res, tmp_path, elapsed=1.0)
     m, lo, hi = summary["seeds"]["sfw_sac (2 seeds)"]["success"]
     # half width 105.9: a rate's interval is cut at [0, 100]
@@ -266,3 +269,78 @@ def test_summaries_are_strict_json():
     got = json_safe({"a": math.nan, "b": [1.0, math.inf, {"c": -math.inf}], "d": "x", "e": 2, "f": (0.5,)})
     assert got == {"a": None, "b": [1.0, None, {"c": None}], "d": "x", "e": 2, "f": [0.5]}
     json.loads(json.dumps(got), parse_constant=lambda c: pytest.fail(f"non-strict JSON constant {c}"))
+
+
+# ------------------------------------------------------------------ paired differences
+
+
+def test_paired_difference_to_a_reference_method(tmp_path):
+    """compare_to=dwa on RUNS: sfw - dwa run by run, per episode, then over the two episodes (by hand:
+    success crossing (1-0, 1-0, 0-0) -> +2/3, passing (1-1, 0-1, 0-0) -> -1/3; intimate % crossing
+    (-30, -60, +30) -> -20, passing (-25, +25, -90) -> -30); the interval resamples the two episodes."""
+    cfg = SimpleNamespace(suite_name="hand", runs=3, n_boot=400, seed=0, plots=False, plot_episodes=None,
+                          compare_to="dwa")
+    summary = write_report(cfg, _results(), tmp_path, elapsed=1.0)
+    paired = summary["paired"]
+    assert paired["reference"] == "dwa" and set(paired["methods"]) == {"sfw"} and paired["seeds"] == {}
+    mean, low, high = paired["methods"]["sfw"]["success"]
+    assert mean == pytest.approx(100 * (2 / 3 - 1 / 3) / 2)
+    assert (low, high) == (pytest.approx(-100 / 3), pytest.approx(200 / 3))  # both episodes drawn twice
+    assert paired["methods"]["sfw"]["proxemics_intimate"][0] == pytest.approx(-25.0)
+    assert paired["methods"]["sfw"]["collision"][0] == pytest.approx(-mean)  # collision = not success here
+    md = (tmp_path / "table.md").read_text()
+    assert "**Paired difference to dwa**" in md and "| sfw | +16.67 [-33.33, +66.67] |" in md
+    assert json.loads((tmp_path / "summary.json").read_text())["paired"]["methods"]["sfw"]["success"][0] == \
+        pytest.approx(mean)
+
+
+def _row(world, episode, method, run, success, dist=1.0):
+    return {"world": world, "episode": episode, "method": method, "run": run, "success": success,
+            "min_dist_people": dist}
+
+
+def test_paired_runs_are_matched_by_world_episode_and_run():
+    """A run counts only where both methods have it with a defined value; the same episode name in two
+    worlds is two episodes; an episode with no pair left is dropped; an unknown reference is refused."""
+    from sfw_rl.results.paired import paired_differences
+
+    rows = [_row("a", "e", "ref", 0, False), _row("a", "e", "m", 0, True),          # +1
+            _row("a", "e", "ref", 1, True), _row("a", "e", "m", 1, True),           # 0
+            _row("a", "e", "m", 2, False),                                          # no partner: dropped
+            _row("b", "e", "ref", 0, True), _row("b", "e", "m", 0, False),          # another world: -1
+            _row("b", "f", "ref", 0, True, math.nan), _row("b", "f", "m", 0, True)]  # NaN distance: dropped
+    keys = [("success", 100.0), ("min_dist_people", 1.0)]
+    d = paired_differences(rows, "ref", keys, n_boot=100, seed=0)["m"]
+    assert d["success"][0] == pytest.approx((50.0 - 100.0 + 0.0) / 3)  # episodes a/e, b/e, b/f
+    assert d["min_dist_people"][0] == pytest.approx(0.0)  # a/e and b/e only: b/f has no defined pair
+    with pytest.raises(ValueError, match=r"^compare_to: 'nope' was not evaluated \(methods: ref, m\)$"):
+        paired_differences(rows, "nope", keys, n_boot=100, seed=0)
+
+
+def test_seed_rows_of_a_paired_difference_are_student_t_over_seeds():
+    from sfw_rl.results.paired import seed_differences
+    from sfw_rl.results.stats import seed_interval
+
+    diffs = {"sfw_sac@0": {"success": (2.0, 0, 0)}, "sfw_sac@1": {"success": (4.0, 0, 0)},
+             "sfw_sac@2": {"success": (9.0, 0, 0)}, "dwa": {"success": (-5.0, 0, 0)}}
+    seeds = seed_differences(diffs, ["success"])
+    assert set(seeds) == {"sfw_sac (3 seeds)"}
+    assert seeds["sfw_sac (3 seeds)"]["success"] == pytest.approx(seed_interval([2.0, 4.0, 9.0]))
+    assert seed_differences({"sfw_sac@0": {"success": (1.0, 0, 0)}}, ["success"]) == {}  # one seed: no row
+
+
+@pytest.mark.parametrize("compare_to, checkpoints, message", [
+    ("sfw", [], "compare_to: 'sfw' is not one of the evaluated methods (dwa, static_best)"),
+    ("sfw_sac", ["a", "b"], "compare_to: sfw_sac runs once per checkpoint here; name one of sfw_sac@0 ... sfw_sac@1"),
+    ("sfw_sac@2", ["a", "b"], "compare_to: sfw_sac runs once per checkpoint here; name one of sfw_sac@0 ... sfw_sac@1"),
+    ("dwa@0", [], "compare_to: 'dwa@0': only sfw_sac with several checkpoints is run as <method>@<i>"),
+])
+def test_compare_to_must_name_an_evaluated_method(compare_to, checkpoints, message):
+    from sfw_rl.config import EvaluateConfig
+
+    methods = ["dwa", "static_best", *(["sfw_sac"] if checkpoints else [])]
+    cfg = EvaluateConfig(methods=methods, checkpoints=checkpoints, compare_to=compare_to)
+    with pytest.raises(ValueError) as e:
+        cfg.validate_compare_to()
+    assert str(e.value) == message
+    EvaluateConfig(methods=methods, checkpoints=checkpoints, compare_to="static_best").validate_compare_to()

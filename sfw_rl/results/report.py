@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 import torch
 
 from sfw_rl.results.metrics import PROXEMICS_BANDS, json_safe
+from sfw_rl.results.paired import paired_differences, seed_differences
 from sfw_rl.results.stats import bootstrap_ci, seed_interval, stratified_bootstrap_ci
 
 if TYPE_CHECKING:
@@ -30,6 +31,11 @@ COLUMNS = (
     ("min_dist_people", "min dist [m]", 1.0, False),
 )
 
+
+# the columns a paired difference is reported for: those defined for every run (success-only ones would
+# pair a run with a failed one), and of them the table.md shows these
+PAIRED_COLUMNS = tuple((key, title, scale) for key, title, scale, success_only in COLUMNS if not success_only)
+PAIRED_SHOWN = ("success", "collision", "timeout", "proxemics_intimate", "person_collisions")
 
 ORACLE_NOTE = ("", "oracle_static is an upper bound, not a method: each episode gets the weight set of a fixed grid "
                    "that did best on that episode (sfw_rl/baselines.py).")
@@ -151,6 +157,7 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
                "over seeds.", "", "| Method | " + " | ".join(titles) + " |", "|---|" + "---|" * len(titles),
                f"| {a['method']} | " + " | ".join(
                    f"{_fmt(a[k])} [{_fmt(a[k + ' CI'][0])}, {_fmt(a[k + ' CI'][1])}]" for k in titles) + " |"]
+    paired = _paired_section(cfg, rows, md)
     (out_dir / "table.md").write_text("\n".join(md) + "\n")
     # keyed by metric name (the display titles are only for people: "columns" maps one to the other)
     keys = [c[0] for c in COLUMNS]
@@ -161,6 +168,8 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
                               for a in averages},
                "seeds": {a["method"]: {k: [a[t], *a[f"{t} CI"]] for k, t in zip(keys, titles, strict=True)}
                          for a in seeds}}
+    if paired is not None:
+        summary["paired"] = paired
     (out_dir / "summary.json").write_text(json.dumps(json_safe(summary), indent=2))  # NaN (no successful run) -> null
     if cfg.plots:
         from sfw_rl.results.plots import proxemics_chart, trajectory_plots
@@ -170,3 +179,29 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
     print("\n".join(md))
     print(f"\nreport: {out_dir / 'table.md'} (csv: table.csv, runs.csv)")
     return summary
+
+
+def _paired_section(cfg: EvaluateConfig, rows: list[dict], md: list[str]) -> dict | None:
+    """With ``compare_to``: every method's paired difference to that method (:mod:`sfw_rl.results.paired`),
+    appended to the Markdown ``md``; returned for summary.json (None without ``compare_to``)."""
+    ref = cfg.compare_to
+    if not ref:
+        return None
+    keys = [(k, scale) for k, _, scale in PAIRED_COLUMNS]
+    diffs = paired_differences(rows, ref, keys, n_boot=cfg.n_boot, seed=cfg.seed)
+    seeds = seed_differences(diffs, [k for k, _ in keys])
+    title = {k: t for k, t, _ in PAIRED_COLUMNS}
+    shown = [k for k in PAIRED_SHOWN if k in title]
+
+    def line(method: str, d: dict) -> str:
+        return f"| {method} | " + " | ".join(f"{d[k][0]:+.2f} [{d[k][1]:+.2f}, {d[k][2]:+.2f}]"
+                                             if not math.isnan(d[k][0]) else "-" for k in shown) + " |"
+
+    md += ["", f"**Paired difference to {ref}**: each method minus {ref} on the same runs (the same "
+           "randomisation draw), averaged per episode, then over episodes; 95% bootstrap interval over the "
+           "episodes. Seed rows: the mean of the seeds' differences, 95% Student-t interval over seeds.", "",
+           "| Method | " + " | ".join(title[k] for k in shown) + " |", "|---|" + "---|" * len(shown),
+           *(line(m, d) for m, d in diffs.items()), *(line(m, d) for m, d in seeds.items())]
+    return {"reference": ref, "interval": "bootstrap over episodes (seeds: Student-t over seeds)",
+            "methods": {m: {k: list(v) for k, v in d.items()} for m, d in diffs.items()},
+            "seeds": {m: {k: list(v) for k, v in d.items()} for m, d in seeds.items()}}

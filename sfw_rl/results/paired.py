@@ -1,0 +1,72 @@
+"""Paired differences between methods evaluated on the same episodes.
+
+``evaluate`` gives run r of an episode the same randomisation draw for every method, so two methods can
+be compared run by run: the difference of each run's outcome, averaged per episode, then over episodes.
+Pairing removes the episode-to-episode spread that two separate intervals both carry (a hard episode is
+hard for every method), so a difference can be resolved where the two methods' intervals overlap.
+
+The interval resamples the episodes (each with its mean difference over its runs): it asks whether the
+method would stay ahead on other episodes like these, which is the question a claim about a method
+answers. That is wider than the table's average-row interval when there are several runs per episode
+(that one resamples the runs within the same episodes). For several training seeds the difference of
+their mean gets the Student-t interval over the seeds' own differences.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from sfw_rl.results.stats import bootstrap_ci, seed_interval
+
+
+def paired_differences(rows: Sequence[dict], reference: str, keys: Sequence[tuple[str, float]], n_boot: int,
+                       seed: int) -> dict[str, dict[str, tuple[float, float, float]]]:
+    """``{method: {key: (mean, low, high)}}`` of ``method - reference`` for every other method in ``rows``.
+
+    ``rows``: one dict per run with ``world``, ``episode``, ``method``, ``run`` and the metric ``keys``
+    (key, scale). A run counts where both methods have it and both values are defined (not NaN); an
+    episode with no such run is left out. The mean is over episodes of each episode's mean difference,
+    the 95% interval a bootstrap over those episodes (:func:`bootstrap_ci`)."""
+    index = {(r["world"], r["episode"], r["run"], r["method"]): r for r in rows}
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    if reference not in methods:
+        raise ValueError(f"compare_to: {reference!r} was not evaluated (methods: {', '.join(methods)})")
+    runs: dict[tuple[str, str], list] = {}
+    for r in rows:
+        runs.setdefault((r["world"], r["episode"]), [])
+        if r["run"] not in runs[(r["world"], r["episode"])]:
+            runs[(r["world"], r["episode"])].append(r["run"])
+    out: dict[str, dict[str, tuple[float, float, float]]] = {}
+    for method in methods:
+        if method == reference:
+            continue
+        out[method] = {}
+        for key, scale in keys:
+            per_episode = []
+            for (world, episode), ep_runs in runs.items():
+                diffs = []
+                for run in ep_runs:
+                    mine, ref = index.get((world, episode, run, method)), index.get((world, episode, run, reference))
+                    if mine is None or ref is None:
+                        continue
+                    a, b = float(mine[key]), float(ref[key])
+                    if not (math.isnan(a) or math.isnan(b)):
+                        diffs.append(scale * (a - b))
+                if diffs:
+                    per_episode.append(sum(diffs) / len(diffs))
+            out[method][key] = bootstrap_ci(per_episode, n_boot=n_boot, seed=seed)
+    return out
+
+
+def seed_differences(paired: dict[str, dict[str, tuple[float, float, float]]], keys: Sequence[str]
+                     ) -> dict[str, dict[str, tuple[float, float, float]]]:
+    """For every method run once per training seed (``name@0``, ``name@1``, ...; two or more): the mean over
+    seeds of each seed's paired difference and its Student-t interval over seeds, keyed ``name (n seeds)``."""
+    by_base: dict[str, list[dict]] = {}
+    for method, diffs in paired.items():
+        base, at, k = method.partition("@")
+        if at and k.isdigit():
+            by_base.setdefault(base, []).append(diffs)
+    return {f"{base} ({len(seeds)} seeds)": {k: seed_interval([d[k][0] for d in seeds]) for k in keys}
+            for base, seeds in by_base.items() if len(seeds) >= 2}
