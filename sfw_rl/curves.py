@@ -22,6 +22,13 @@ import numpy as np  # noqa: E402
 
 from sfw_rl.runs.checkpoint import CheckpointError, load_checkpoint  # noqa: E402
 
+RATES = ("success", "collision")  # history values in [0, 1], plotted as percentages
+
+
+def is_rate(key: str) -> bool:
+    """Whether ``key`` (``eval/success``, ``eval/return``, ...) is a rate, plotted in % (others as they are)."""
+    return key.split("/")[-1] in RATES
+
 
 def run_curve(run: Path, key: str = "eval/success") -> tuple[np.ndarray, np.ndarray, float | None]:
     """(frames, values of ``key``, the run's baseline value or None) of one training run folder."""
@@ -35,7 +42,9 @@ def run_curve(run: Path, key: str = "eval/success") -> tuple[np.ndarray, np.ndar
     # the final evaluation can repeat the last in-loop one at the same frame count: keep one per frame count
     points = sorted({h["frames"]: h[key] for h in history if key in h}.items())
     if not points:
-        raise CheckpointError(f"{run}: its history has no {key!r} (no evaluation ran)")
+        keys = sorted({k for h in history for k in h if k != "frames"})
+        why = f"it has {', '.join(keys)}" if keys else "no evaluation ran"
+        raise CheckpointError(f"{run}: its history has no {key!r} ({why})")
     frames, values = (np.array(v, dtype=float) for v in zip(*points, strict=True))
     baseline = None
     summary = run / "summary.json"
@@ -56,21 +65,27 @@ def run_curve(run: Path, key: str = "eval/success") -> tuple[np.ndarray, np.ndar
 def plot_curves(runs: list[Path], out: Path, key: str = "eval/success", labels: list[str] | None = None) -> dict:
     """Plot every run's curve (and the mean over runs when they share frames) to ``out``; returns the data."""
     fig, ax = plt.subplots(figsize=(6.5, 3.6))
-    data = {}
+    scale = 100.0 if is_rate(key) else 1.0
+    data, colors = {}, {}
     for i, run in enumerate(runs):
         frames, values, baseline = run_curve(run, key)
         name = labels[i] if labels else run.parent.name + "/" + run.name
-        ax.plot(frames, 100 * values, marker="o", lw=1, alpha=0.7, label=name)
+        (line,) = ax.plot(frames, scale * values, marker="o", lw=1, alpha=0.7, label=name)
+        colors[name] = line.get_color()
         data[name] = {"frames": frames.tolist(), "values": values.tolist(), "baseline": baseline}
     shared = [d["frames"] for d in data.values()]
     if len(data) > 1 and all(f == shared[0] for f in shared):
-        mean = 100 * np.mean([d["values"] for d in data.values()], axis=0)
+        mean = scale * np.mean([d["values"] for d in data.values()], axis=0)
         ax.plot(shared[0], mean, color="k", lw=2.5, label=f"mean of {len(data)}")
-    bases = [d["baseline"] for d in data.values() if d["baseline"] is not None]
-    if bases:
-        ax.axhline(100 * float(np.mean(bases)), color="tab:red", ls="--", label="static weights (baseline)")
+    bases = {name: d["baseline"] for name, d in data.items() if d["baseline"] is not None}
+    if bases and max(bases.values()) - min(bases.values()) <= 1e-9 * max(1.0, *map(abs, bases.values())):
+        # the same static baseline for every run (the same episodes and rewards): one line
+        ax.axhline(scale * next(iter(bases.values())), color="tab:red", ls="--", label="static weights (baseline)")
+    else:  # runs measured on other episodes or rewards (a sweep over reward terms): each its own line
+        for name, value in bases.items():
+            ax.axhline(scale * value, color=colors[name], ls="--", lw=1, label=f"{name}: static weights")
     ax.set_xlabel("frames (agent steps)")
-    ax.set_ylabel(f"{key.split('/')[-1]} % (validation)")
+    ax.set_ylabel(f"{key.split('/')[-1]}{' %' if is_rate(key) else ''} (validation)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
@@ -84,7 +99,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m sfw_rl.curves", description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", nargs="+", type=Path, help="training run folders")
     ap.add_argument("--out", type=Path, default=Path("learning_curve.png"))
-    ap.add_argument("--key", default="eval/success", help="evaluation key to plot (eval/success, eval/return)")
+    ap.add_argument("--key", default="eval/success", help="history key to plot: eval/success (default), eval/return, "
+                    "eval/collision, train/reward, ... (rates in %%, the rest as logged)")
     ap.add_argument("--labels", nargs="*", help="one legend label per run")
     args = ap.parse_args(argv)
     if not args.out.suffix:  # matplotlib would add .png itself, and the path printed would not exist

@@ -31,6 +31,7 @@ from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
 from sfw_rl.results.report import write_report
 from sfw_rl.runs.checkpoint import CheckpointError
 from sfw_rl.runs.policy_io import OBSERVATION_ENV_KEYS, load_policy_and_config
+from sfw_rl.runs.run_folder import discard_run_dir
 from sfw_rl.sim.path import PathError
 from sfw_rl.sim.simulator import check_world_scenarios_reachable
 from sfw_rl.sim.world import Scenario, World
@@ -126,7 +127,7 @@ def evaluate_world(cfg: EvaluateConfig, world: World, scenarios: list[Scenario],
         write_batch(batch, out_dir / "recordings", mcap=cfg.record.mcap, rrd=cfg.record.rrd,
                     max_episodes=cfg.record.max_episodes, methods=[label(m, k) for m, _, _, k in rows],
                     metrics=metrics,
-                    meta={"config": OmegaConf.to_container(OmegaConf.structured(cfg))}, rows=first_runs)
+                    meta=OmegaConf.to_container(OmegaConf.structured(cfg)), rows=first_runs)
     return WorldResult(world.name, batch.names, [label(m, k) for m, _, _, k in rows],
                        [r for _, _, r, _ in rows], batch, metrics)
 
@@ -139,7 +140,7 @@ def adopt_policy_observation(cfg: EvaluateConfig, trained: dict, quiet: bool = F
     if "weights" in trained:
         w = WeightsConfig(**{k: list(v) for k, v in trained["weights"].items()})
         if w != cfg.weights:
-            changed.append("weights")
+            changed.append("weights (the action ranges and initial weights: weights.low/high/initial)")
             cfg.weights = w
     env = trained.get("env", {})
     for key in OBSERVATION_ENV_KEYS:
@@ -148,8 +149,9 @@ def adopt_policy_observation(cfg: EvaluateConfig, trained: dict, quiet: bool = F
             changed.append(f"env.{key}")
             setattr(cfg.env, key, type(getattr(cfg.env, key))(value))
     if changed and not quiet:
-        print(f"evaluate: sfw_sac's checkpoint was trained with other {', '.join(changed)}; using its values "
-              "for every row", file=sys.stderr)
+        print(f"evaluate: note: sfw_sac's checkpoint was trained with other {', '.join(changed)} than this "
+              "config's; the env uses the checkpoint's (the static methods' weights are not affected)",
+              file=sys.stderr)
 
 
 def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
@@ -178,17 +180,22 @@ def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
     results = [evaluate_world(cfg, world, scenarios, policies, out_dir) for world, scenarios in groups]
     elapsed = time.perf_counter() - start
     summary = write_report(cfg, results, out_dir, elapsed)
+    if cfg.record.mcap or cfg.record.rrd:
+        folder = out_dir / "recordings"
+        files = sorted(folder.glob("*.mcap")) + sorted(folder.glob("*.rrd"))
+        print(f"recordings: {folder} ({len(files)} files; open one with python -m sfw_rl.view <file>.mcap --spawn)")
     return summary
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
 def main(dcfg: DictConfig) -> None:
+    out_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
         cfg: EvaluateConfig = OmegaConf.to_object(dcfg)  # type: ignore[assignment]
         cfg.validate()
-        out_dir = Path(HydraConfig.get().runtime.output_dir)
         main_impl(cfg, out_dir)
     except (ValueError, CheckpointError, KeyError, PathError, OmegaConfBaseException) as e:
+        discard_run_dir(out_dir)  # refused input leaves no folder of Hydra's files behind
         print(f"evaluate: {user_message(e)}", file=sys.stderr)
         sys.exit(2)
 

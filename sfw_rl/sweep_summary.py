@@ -1,8 +1,14 @@
-"""Rank the jobs of an evaluation sweep: ``python -m sfw_rl.sweep_summary <multirun folder>``.
+"""Rank the jobs of a sweep: ``python -m sfw_rl.sweep_summary <multirun folder>``.
 
-Used to find the ``static_best`` weights: sweep ``planner.weights`` on the training world's hand-made
-scenarios (never the test episodes), then take the job with the highest success rate (ties: shorter time
-to goal). Prints a table and the winning weights as an override for ``static_best=[...]``.
+An *evaluation* sweep is how the ``static_best`` weights were found: sweep ``planner.weights`` on the
+training world's hand-made scenarios (never the test episodes), then take the job with the highest
+success rate (ties: shorter time to goal). Its table lists the weights and ends with the winner as an
+override for ``static_best=[...]``.
+
+A *training* sweep (``python -m sfw_rl.train -m ... reward.c_s=1.0,2.5,5.0``) is ranked by each job's
+final held-out evaluation (``eval/success``, ties ``eval/return``: the validation set, which is what
+selection may use), beside the static-weight baseline of the same evaluation. Its table names each job by
+the overrides that differ between the jobs.
 """
 
 from __future__ import annotations
@@ -14,20 +20,98 @@ from pathlib import Path
 
 import yaml
 
+# overrides every job of a sweep shares by construction, left out of a training job's name
+_SHARED_PREFIXES = ("+experiment=", "experiment=", "hydra/launcher=", "hydra.launcher.", "hydra.")
+
+
+def _time(value: float | None) -> float:
+    return math.inf if value is None or value != value else float(value)
+
+
+def _read(summary: Path) -> dict | None:
+    """The summary of a finished job, or None (with a line on stderr) when it cannot be read."""
+    try:
+        data = json.loads(summary.read_text())
+    except (OSError, ValueError) as e:
+        print(f"{summary}: skipped, not readable JSON ({type(e).__name__})", file=sys.stderr)
+        return None
+    return data if isinstance(data, dict) else None
+
 
 def rank(sweep_dir: Path) -> list[dict]:
-    jobs = []
+    """The evaluation jobs under ``sweep_dir``, best first (success, then time to goal)."""
+    return _rank_all(sweep_dir)[0]
+
+
+def rank_training(sweep_dir: Path) -> list[dict]:
+    """The training jobs under ``sweep_dir``, best first (final ``eval/success``, then ``eval/return``)."""
+    return _rank_all(sweep_dir)[1]
+
+
+def _rank_all(sweep_dir: Path) -> tuple[list[dict], list[dict]]:
+    evals, trainings = [], []
     for summary in sorted(sweep_dir.rglob("summary.json")):
-        cfg_file = summary.parent / ".hydra" / "config.yaml"
-        if not cfg_file.exists():
+        hydra_dir = summary.parent / ".hydra"
+        if not (hydra_dir / "config.yaml").exists():
             continue
-        cfg = yaml.safe_load(cfg_file.read_text())
-        avg = json.loads(summary.read_text())["average"]
-        method, row = next(iter(avg.items()))
-        time_s = row["time_to_goal"]
-        jobs.append({"folder": str(summary.parent), "weights": cfg["planner"]["weights"], "method": method,
-                     "success": row["success"], "time": math.inf if time_s is None or time_s != time_s else time_s})
-    return sorted(jobs, key=lambda j: (-j["success"], j["time"]))
+        data = _read(summary)
+        if not data:
+            continue
+        if isinstance(data.get("average"), dict) and data["average"]:
+            cfg = yaml.safe_load((hydra_dir / "config.yaml").read_text()) or {}
+            method, row = next(iter(data["average"].items()))
+            evals.append({"folder": str(summary.parent), "weights": cfg.get("planner", {}).get("weights"),
+                          "method": method, "success": row["success"], "time": _time(row["time_to_goal"])})
+        elif "eval/success" in data:
+            overrides_file = hydra_dir / "overrides.yaml"
+            overrides = yaml.safe_load(overrides_file.read_text()) if overrides_file.exists() else []
+            trainings.append({"folder": str(summary.parent), "overrides": [str(o) for o in overrides or []],
+                              "success": 100.0 * _number(data.get("eval/success")),
+                              "return": _number(data.get("eval/return")),
+                              "baseline": 100.0 * _number(data.get("baseline_sfw/success")),
+                              "frames": data.get("frames")})
+    evals.sort(key=lambda j: (-j["success"], j["time"]))
+    trainings.sort(key=lambda j: (-_key(j["success"]), -_key(j["return"])))
+    return evals, trainings
+
+
+def _number(value: float | None) -> float:
+    return math.nan if value is None else float(value)
+
+
+def _fmt(value: float, digits: int) -> str:
+    return "-" if math.isnan(value) else f"{value:.{digits}f}"
+
+
+def _key(value: float) -> float:
+    return -math.inf if math.isnan(value) else value
+
+
+def swept_overrides(jobs: list[dict]) -> list[str]:
+    """The overrides' keys whose values differ between the jobs (all of a lone job's own), in order."""
+    def own(job: dict) -> dict[str, str]:
+        pairs = (o.split("=", 1) for o in job["overrides"] if not o.startswith(_SHARED_PREFIXES) and "=" in o)
+        return dict(pairs)
+
+    values = [own(j) for j in jobs]
+    keys = list(dict.fromkeys(k for v in values for k in v))
+    if len(jobs) == 1:
+        return keys
+    return [k for k in keys if len({v.get(k) for v in values}) > 1]
+
+
+def _print_training(jobs: list[dict]) -> None:
+    keys = swept_overrides(jobs)
+
+    def name(job: dict) -> str:
+        own = dict(o.split("=", 1) for o in job["overrides"] if "=" in o)
+        return " ".join(f"{k}={own[k]}" for k in keys if k in own) or Path(job["folder"]).name
+
+    print("| job | eval success % | eval return | static SFW success % | frames |\n|---|---|---|---|---|")
+    for j in jobs:
+        print(f"| {name(j)} | {_fmt(j['success'], 1)} | {_fmt(j['return'], 2)} | {_fmt(j['baseline'], 1)} "
+              f"| {j['frames']} |")
+    print(f"\nbest (validation): {name(jobs[0])}  ({jobs[0]['folder']})")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -35,15 +119,20 @@ def main(argv: list[str] | None = None) -> int:
     if len(args) != 1 or not Path(args[0]).is_dir():
         print("usage: python -m sfw_rl.sweep_summary <multirun folder>", file=sys.stderr)
         return 2
-    jobs = rank(Path(args[0]))
-    if not jobs:
-        print(f"{args[0]}: no finished evaluation jobs (summary.json) found", file=sys.stderr)
+    evals, trainings = _rank_all(Path(args[0]))
+    if not evals and not trainings:
+        print(f"{args[0]}: no finished evaluation or training jobs (summary.json) found", file=sys.stderr)
         return 2
-    print("| weights [d, h, v, o, s] | success % | time s |\n|---|---|---|")
-    for j in jobs:
-        print(f"| {j['weights']} | {j['success']:.1f} | {j['time']:.1f} |")
-    best = jobs[0]["weights"]
-    print(f"\nbest: static_best=[{','.join(str(w) for w in best)}]")
+    if evals:
+        print("| weights [d, h, v, o, s] | success % | time s |\n|---|---|---|")
+        for j in evals:
+            print(f"| {j['weights']} | {j['success']:.1f} | {j['time']:.1f} |")
+        best = evals[0]["weights"]
+        print(f"\nbest: static_best=[{','.join(str(w) for w in best)}]")
+    if trainings:
+        if evals:
+            print()
+        _print_training(trainings)
     return 0
 
 

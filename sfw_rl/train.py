@@ -15,7 +15,6 @@ from __future__ import annotations
 import copy
 import functools
 import json
-import shutil
 import signal
 import sys
 import time
@@ -44,7 +43,6 @@ from sfw_rl.runs.checkpoint import (
     LATEST,
     CheckpointError,
     load_checkpoint,
-    refuse_overwrite,
     resolve_checkpoint,
     save_checkpoint,
 )
@@ -57,6 +55,7 @@ from sfw_rl.runs.held_out import (
     held_out,
 )
 from sfw_rl.runs.logging_utils import make_logger
+from sfw_rl.runs.run_folder import discard_run_dir, refuse_overwrite
 from sfw_rl.runs.workers import available_cores, start_worker_server, use_worker_start_method
 from sfw_rl.sim.path import PathError
 from sfw_rl.sim.simulator import check_world_scenarios_reachable
@@ -95,7 +94,10 @@ def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int)
     # whole batches: a collector collects its last batch in full anyway, and says so in a warning at every start
     # when the total is not a multiple of the batch (sac_default's 80,000 frames are 313 batches of 256)
     batch = cfg.collector.frames_per_batch
-    common = dict(frames_per_batch=batch, total_frames=-(-total_frames // batch) * batch, device=cfg.device)
+    # auto_register_policy_transforms=False: the policy is not recurrent, so the env needs no InitTracker or
+    # primer; said explicitly, TorchRL 0.15 no longer warns that 0.16 will append them by default
+    common = dict(frames_per_batch=batch, total_frames=-(-total_frames // batch) * batch, device=cfg.device,
+                  auto_register_policy_transforms=False)
     if kind == "single":
         return Collector(make_env(parts, cfg.device), policy, **common)
     if kind == "parallel_env":
@@ -166,6 +168,7 @@ class Trainer:
         every core (nothing else runs this early in a training), 1 where no worker processes can start."""
         self.cfg = cfg
         self.run_dir = run_dir
+        self.saved_at = -1  # frames of the last checkpoint written (the final one may rewrite it: one line)
         if learner_threads(cfg) > 0:
             torch.set_num_threads(learner_threads(cfg))
         torch.manual_seed(cfg.seed)
@@ -259,7 +262,9 @@ class Trainer:
         path = save_checkpoint(folder, state, self.config_yaml(), self.frames)
         if self.buffer is not None:
             self.buffer.drop_old_undo(meta["undo"])
-        tqdm.write(f"checkpoint at {self.frames} frames{held}: {path}")
+        if self.frames != self.saved_at:  # the final save after a periodic one at the same frames: said once
+            tqdm.write(f"checkpoint at {self.frames} frames{held}: {path}")
+        self.saved_at = self.frames
         return path
 
     def config_yaml(self) -> str:
@@ -552,15 +557,6 @@ def refuse_resume_source(path: str) -> None:
         what = "only an actor (a best.pt)" if "actor" in state else "no trainer state"
         raise CheckpointError(f"{state['_path']}: holds {what}; resume= needs a run folder or its "
                               f"checkpoints/{LATEST}")
-
-
-def discard_run_dir(run_dir: Path) -> None:
-    """Remove a run folder that holds nothing but Hydra's own files, so bad input leaves no half run."""
-    if not run_dir.is_dir():
-        return
-    ours = {".hydra", "train.log"}
-    if all(p.name in ours for p in run_dir.iterdir()):
-        shutil.rmtree(run_dir, ignore_errors=True)
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")

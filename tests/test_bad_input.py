@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -76,6 +77,10 @@ WALLED = {  # a full-height wall at x = 12 parts the start from the goal (both f
     "walls": [{"points": [[0, 0], [14, 0], [14, 8], [0, 8]], "closed": True},
               {"points": [[12, 0], [12, 8]]}],
     "scenarios": {"cut_off": {"robot": {"start": [1.0, 4.0, 0.0], "goal": [13.0, 4.0]}}},
+}
+BOX = {  # a 3 x 3 m room: no route of the generator's 4 m minimum fits
+    "name": "box", "bounds": [0, 0, 3, 3], "walls": [{"points": [[0, 0], [3, 0], [3, 3], [0, 3]], "closed": True}],
+    "scenarios": {"across": {"robot": {"start": [0.5, 0.5, 0.0], "goal": [2.5, 2.5]}}},
 }
 
 
@@ -242,13 +247,13 @@ def test_setup_errors_of_train_and_evaluate_are_one_line(tmp_path):
     assert r.stderr.strip().splitlines()[-1].startswith("config error: ") and "no scenario 'nope'" in r.stderr
     assert "\"" not in r.stderr.strip().splitlines()[-1]  # a KeyError's message, not its repr
     r = _run(tmp_path, "sfw_rl.evaluate", "scenario.episodes=[{world:default}]", f"hydra.run.dir={out}")
-    assert r.returncode == 2
+    assert r.returncode == 2 and not out.exists()
     assert r.stderr.strip().splitlines()[-1] == ("evaluate: scenario.episodes[0].scenario: Structured config of "
                                                  "type `EpisodeRef` has missing mandatory value: scenario")
     (tmp_path / "walled.yaml").write_text(yaml.safe_dump(WALLED))
     r = _run(tmp_path, "sfw_rl.evaluate", f"scenario.world={tmp_path / 'walled.yaml'}", "plots=false",
              f"hydra.run.dir={out}")
-    assert r.returncode == 2
+    assert r.returncode == 2 and not out.exists()
     assert r.stderr.strip().splitlines()[-1] == (f"evaluate: {tmp_path / 'walled.yaml'}: scenarios.cut_off: global "
                                                  "path: no collision-free path from (1.0, 4.0) to (13.0, 4.0)")
     r = _run(tmp_path, "sfw_rl.train", "+experiment=smoke", "scenario.source=named",
@@ -257,3 +262,10 @@ def test_setup_errors_of_train_and_evaluate_are_one_line(tmp_path):
     assert r.returncode == 2 and not (tmp_path / "run2").exists()
     assert r.stderr.strip().splitlines()[-1] == (f"config error: {tmp_path / 'walled.yaml'}: scenarios.cut_off: "
                                                  "global path: no collision-free path from (1.0, 4.0) to (13.0, 4.0)")
+    # a world too small for the generator's path lengths: one line naming the limit, not a traceback
+    (tmp_path / "box.yaml").write_text(yaml.safe_dump(BOX))
+    r = _run(tmp_path, "sfw_rl.evaluate", "scenario=validation", f"scenario.world={tmp_path / 'box.yaml'}",
+             "scenario.generator.holdout=[]", "scenario.num_scenarios=2", "methods=[dwa]", f"hydra.run.dir={out}")
+    assert r.returncode == 2 and not out.exists()
+    assert re.fullmatch(r"evaluate: box: its longest roadmap route is \d\.\d m, shorter than scenario\.generator\."
+                        r"min_path_length=4; lower it, or widen .*", r.stderr.strip().splitlines()[-1])

@@ -9,8 +9,9 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from sfw_rl.runs.checkpoint import CheckpointError, load_checkpoint, refuse_overwrite, save_checkpoint
+from sfw_rl.runs.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from sfw_rl.runs.hydra_callbacks import KeepOldRunFolder
+from sfw_rl.runs.run_folder import refuse_overwrite
 
 
 class NotAllowed:

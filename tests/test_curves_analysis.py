@@ -38,6 +38,36 @@ def test_curve_keeps_one_point_per_frame_count_and_the_baseline(tmp_path):
         run_curve(_run(tmp_path, "c", [{"frames": 1, "train/reward": 0.0}]))
 
 
+def test_returns_are_plotted_as_they_are_and_each_run_keeps_its_own_baseline(tmp_path, monkeypatch):
+    """--key eval/return: no x100 and no '%' (those are for rates); runs whose static baselines differ (a
+    sweep over reward terms) get one baseline line each instead of their mean."""
+    import sfw_rl.curves as curves
+
+    figures = []
+    monkeypatch.setattr(curves.plt, "close", figures.append)
+    a = _run(tmp_path, "a", [{"frames": 0, "eval/return": -9.5}, {"frames": 512, "eval/return": -8.0}])
+    b = _run(tmp_path, "b", [{"frames": 0, "eval/return": -40.0}, {"frames": 512, "eval/return": -30.0}])
+    for run, base in ((a, -9.0), (b, -39.0)):
+        (run / "summary.json").write_text(json.dumps({"baseline_sfw/return": base}))
+    curves.plot_curves([a, b], tmp_path / "r.png", key="eval/return", labels=["a", "b"])
+    ax = figures[-1].axes[0]
+    assert ax.get_ylabel() == "return (validation)"
+    lines = {ln.get_label(): [float(y) for y in ln.get_ydata()] for ln in ax.get_lines()}
+    assert lines["a"] == [-9.5, -8.0] and lines["b"] == [-40.0, -30.0]
+    assert lines["mean of 2"] == [-24.75, -19.0]
+    assert lines["a: static weights"] == [-9.0, -9.0] and lines["b: static weights"] == [-39.0, -39.0]
+    # success: in %, and one shared baseline line when every run measured the same one
+    c = _run(tmp_path, "c", [{"frames": 0, "eval/success": 0.25}], baseline=0.5)
+    d = _run(tmp_path, "d", [{"frames": 0, "eval/success": 0.75}], baseline=0.5)
+    curves.plot_curves([c, d], tmp_path / "s.png", labels=["c", "d"])
+    ax = figures[-1].axes[0]
+    assert ax.get_ylabel() == "success % (validation)"
+    lines = {ln.get_label(): [float(y) for y in ln.get_ydata()] for ln in ax.get_lines()}
+    assert lines["c"] == [25.0] and lines["static weights (baseline)"] == [50.0, 50.0]
+    with pytest.raises(CheckpointError, match=r"no 'eval/bogus' \(it has eval/success\)$"):
+        run_curve(c, "eval/bogus")
+
+
 def test_curves_bad_input(tmp_path, capsys):
     """A damaged summary.json costs only the baseline line; an actor-only checkpoint, a label count that
     does not match the runs: one line each; an --out without a suffix gets the .png matplotlib writes."""

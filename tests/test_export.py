@@ -132,3 +132,5 @@ def test_command_line(run, tmp_path):
     assert bad.returncode == 2
     lines = bad.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("export: ") and "missing" in lines[0], bad.stderr
+    # an export written to out_dir, and a refused one, leave no Hydra folder of their own behind
+    assert not [p for p in (tmp_path / "outputs").rglob("*") if p.is_file()]

@@ -291,3 +291,17 @@ def test_evaluate_with_a_world_file_given_by_path_writes_its_plots(tmp_path):
     out.mkdir()
     main_impl(cfg, out)
     assert (out / "table.md").exists() and (out / "traj_short.png").stat().st_size > 0
+
+
+def test_a_broken_yaml_file_names_its_line(tmp_path, capsys):
+    """A map YAML or a --scenarios file that does not parse: one line with the file and the parser's line."""
+    path = _write_map(tmp_path, _room_image())
+    broken = tmp_path / "scen.yaml"
+    broken.write_text("scenarios:\n  a: {robot: {start: [1, 1, 0]\n")
+    assert main(["import-map", str(path), "--scenarios", str(broken), "--out", str(tmp_path / "w.yaml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {broken}: line 3: not valid YAML ("), err
+    path.write_text("image: m.pgm\nresolution: [0.05\n")
+    assert main(["import-map", str(path), "--out", str(tmp_path / "w.yaml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {path}: line 3: not valid YAML ("), err

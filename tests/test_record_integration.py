@@ -61,7 +61,7 @@ def test_records_hold_each_rows_valid_steps_events_and_metrics(run):
         np.testing.assert_array_equal(record.weights, valid_steps(batch, "weights", row))
         np.testing.assert_array_equal(record.rewards["total"], valid_steps(batch, "reward/total", row))
         assert record.meta == {"world": "default", "scenario": ["crossing", "passing"][row],
-                               "method": METHODS[row], "row": row, "config": CONFIG}
+                               "method": METHODS[row], "row": row, "seed": 0, "config": CONFIG}
         assert record.metrics["min_dist_people"] == pytest.approx(float(metrics["min_dist_people"][row]),
                                                                   nan_ok=True)
         np.testing.assert_array_equal(record.candidate_costs[:-1], valid_steps(batch, "candidate_costs", row)[:-1])

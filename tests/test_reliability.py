@@ -84,6 +84,12 @@ def test_sigint_writes_checkpoint_and_readable_mcap(tmp_path):
     for f in files:
         rec = read_episode(f)
         assert rec.steps > 0
+        # the run's config as meta: its seed and settings directly under meta (not nested once more)
+        meta = rec.record.meta
+        assert meta["method"] == "eval" and meta["seed"] == 0
+        assert meta["config"]["frames"] == int(f.parent.name.removeprefix("eval_"))  # recordings/eval_<frames>/
+        assert meta["config"]["planner"]["v_max"] == pytest.approx(0.6)
+    assert files[0].parent.name.startswith("eval_")  # recordings/<eval|baseline_sfw>_<frames>/ (docs/recording.md)
 
 
 def test_corrupt_checkpoint_is_refused(tmp_path):

@@ -11,6 +11,7 @@ import yaml
 
 from sfw_rl.runs.checkpoint import load_checkpoint
 from sfw_rl.runs.policy_io import load_policy
+from sfw_rl.sweep_summary import main as sweep_main
 
 pytestmark = pytest.mark.integration  # subprocess runs of the apps: see pyproject markers
 
@@ -52,6 +53,8 @@ def test_smoke_trains_checkpoints_and_evaluates(tmp_path):
             assert (summary[f"{prefix}/{key}"] is None) == (not succeeded), (prefix, key)
     assert "NaN" not in (out / "summary.json").read_text()
     assert "checkpoint:" in r.stdout and "run folder:" in r.stdout
+    # the final save rewrites the periodic one at the same frame count: one line for both
+    assert r.stdout.count("checkpoint at 128 frames") == 1, r.stdout[-2000:]
     best = load_checkpoint(out / "checkpoints" / "best.pt")
     assert best["frames"] in (64, 128)
     load_policy(out / "checkpoints" / "best.pt")
@@ -61,7 +64,7 @@ def test_smoke_trains_checkpoints_and_evaluates(tmp_path):
 
 
 @pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
-def test_multirun_sweep_over_social_coefficient(tmp_path, launcher):
+def test_multirun_sweep_over_social_coefficient(tmp_path, launcher, capsys):
     sweep = tmp_path / "sweep"
     extra = ["hydra.launcher.n_jobs=2"] if launcher == "joblib" else ["hydra.launcher.timeout_min=10"]
     r = run_train(tmp_path, "-m", "+experiment=smoke", "reward.c_s=1.0,5.0", f"hydra/launcher={launcher}",
@@ -84,6 +87,14 @@ def test_multirun_sweep_over_social_coefficient(tmp_path, launcher):
         assert state["frames"] == 128
         seen[c_s] = summary
     assert sorted(seen) == [1.0, 5.0]
+    # the sweep summary ranks the two jobs by their final validation success, named by the swept value
+    best = max(seen, key=lambda c: (seen[c]["eval/success"], seen[c]["eval/return"]))
+    assert sweep_main([str(sweep)]) == 0
+    printed = capsys.readouterr().out
+    assert f"best (validation): reward.c_s={best}  (" in printed
+    for c_s, summary in seen.items():
+        assert (f"| reward.c_s={c_s} | {100 * summary['eval/success']:.1f} | {summary['eval/return']:.2f} | - | 128 |"
+                in printed)
 
 
 def test_unknown_key_fails_before_any_work(tmp_path):

@@ -265,6 +265,21 @@ def test_generator_refuses_bad_ranges(worlds):
         ScenarioGenerator(worlds["paper_test"])  # paper_test has no ep01-ep06
 
 
+def test_generator_names_the_limit_a_small_world_cannot_meet():
+    """A 3 x 3 m room: no roadmap route reaches min_path_length, said before any draw, with the numbers;
+    with the limit lowered it draws scenarios."""
+    from sfw_rl.sim.world import parse_world
+
+    room = parse_world({"name": "box", "bounds": [0, 0, 3, 3],
+                        "walls": [{"points": [[0, 0], [3, 0], [3, 3], [0, 3]], "closed": True}],
+                        "scenarios": {"across": {"robot": {"start": [0.5, 0.5, 0.0], "goal": [2.5, 2.5]}}}},
+                       "box.yaml")
+    with pytest.raises(ValueError, match=r"^box: its longest roadmap route is \d\.\d m, shorter than "
+                                         r"scenario\.generator\.min_path_length=4; lower it, or widen"):
+        ScenarioGenerator(room, GeneratorConfig(holdout=[]))
+    assert len(ScenarioGenerator(room, GeneratorConfig(holdout=[], min_path_length=1.0)).sample(2, 0)) == 2
+
+
 # ------------------------------------------------------------------------------ config group
 
 

@@ -20,6 +20,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from sfw_rl.config import user_message
 from sfw_rl.runs.checkpoint import CheckpointError
+from sfw_rl.runs.run_folder import discard_run_dir
 
 from .exporter import ExportConfig, export
 from .runtime import ExportError
@@ -29,14 +30,18 @@ ConfigStore.instance().store(name="export_schema", node=ExportConfig)
 
 @hydra.main(version_base="1.3", config_path="../../conf", config_name="export")
 def main(dcfg: DictConfig) -> None:
+    hydra_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
         cfg: ExportConfig = OmegaConf.to_object(dcfg)  # type: ignore[assignment]
         cfg.validate()
-        out = Path(cfg.out_dir) if cfg.out_dir else Path(HydraConfig.get().runtime.output_dir)
+        out = Path(cfg.out_dir) if cfg.out_dir else hydra_dir
         summary = export(cfg, out)
     except (ValueError, CheckpointError, ExportError, KeyError, OmegaConfBaseException) as e:
+        discard_run_dir(hydra_dir)
         print(f"export: {user_message(e)}", file=sys.stderr)
         sys.exit(2)
+    if out.resolve() != hydra_dir.resolve():  # written elsewhere: Hydra's own folder would stay behind empty
+        discard_run_dir(hydra_dir)
     print(json.dumps(summary, indent=1))
 
 

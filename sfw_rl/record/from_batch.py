@@ -156,7 +156,10 @@ def episode_records(
         row_meta: dict[str, Any] = {"world": scene.world, "scenario": scene.scenario_names[int(batch.scenario[row])]}
         if methods is not None:
             row_meta["method"] = methods[row]
-        row_meta |= {"row": row, "config": dict(meta or {})}
+        row_meta["row"] = row
+        if meta and "seed" in meta:  # the run's seed beside world, scenario and method (a viewer's title)
+            row_meta["seed"] = meta["seed"]
+        row_meta["config"] = dict(meta or {})
         records.append(EpisodeRecord(
             t=cut.t,
             step=np.arange(n),

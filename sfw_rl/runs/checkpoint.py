@@ -41,19 +41,6 @@ def resolve_checkpoint(path: str | Path) -> Path:
     return p / "checkpoints" if p.is_dir() and (p / "checkpoints").is_dir() else p
 
 
-def refuse_overwrite(run_dir: Path, resume: str | None) -> None:
-    """A new run must not write into a folder that already holds one (``hydra.run.dir`` set to an old run):
-    its checkpoints and replay buffer would be replaced. Resuming that very run in place is allowed."""
-    folder = run_dir / "checkpoints"
-    held = [folder / n for n in (LATEST, BEST) if (folder / n).exists()]
-    if not held:
-        return
-    if resume and resolve_checkpoint(resume).resolve() in (folder.resolve(), (folder / LATEST).resolve()):
-        return
-    raise CheckpointError(f"{run_dir}: already holds a run ({held[0].name}); continue it with resume={run_dir}, "
-                          "or choose another hydra.run.dir")
-
-
 def _load_failure(e: Exception) -> str:
     """Why ``torch.load`` refused a zip archive, in a few words (a file holding code raises a paragraph
     about ``weights_only``)."""

@@ -10,6 +10,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import torch
+from omegaconf import OmegaConf
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from sfw_rl.config import TrainConfig
@@ -88,7 +89,7 @@ def held_out(cfg: TrainConfig, eval_sets: list[tuple[EnvParts, torch.Tensor]], p
 
             write_batch(batch, run_dir / "recordings" / f"{prefix}_{frames:08d}", mcap=rec.mcap,
                         rrd=rec.rrd, max_episodes=rec.max_episodes, methods=[prefix] * len(scenarios),
-                        metrics=m, meta={"frames": frames})
+                        metrics=m, meta={**OmegaConf.to_container(OmegaConf.structured(cfg)), "frames": frames})
     cat = lambda f: torch.cat([f(r).float() for r in batches])  # noqa: E731
     out = {f"{prefix}/success": cat(lambda r: r.success).mean().item(),
            f"{prefix}/collision": cat(lambda r: r.collision).mean().item(),

@@ -1,7 +1,7 @@
 """Hydra callbacks of ``python -m sfw_rl.train``.
 
 Hydra writes ``.hydra/`` (config, overrides) into the run folder before the app starts, so the app's own
-refusal of ``hydra.run.dir=<an old run>`` (:func:`sfw_rl.runs.checkpoint.refuse_overwrite`) would come
+refusal of ``hydra.run.dir=<an old run>`` (:func:`sfw_rl.runs.run_folder.refuse_overwrite`) would come
 after the old run's record of its config was replaced. This callback makes the same check first and,
 where the app will refuse, tells Hydra not to write ``.hydra/`` at all: a refused run changes no file.
 """
@@ -14,7 +14,7 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
-from sfw_rl.runs.checkpoint import refuse_overwrite
+from sfw_rl.runs.run_folder import refuse_overwrite
 
 
 class KeepOldRunFolder(Callback):

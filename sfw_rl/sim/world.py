@@ -428,17 +428,23 @@ def resolve_world_path(name_or_path: str | Path) -> Path:
     raise WorldError(f"{name_or_path}: no such world file (worlds/ has: {known})")
 
 
+def yaml_failure(path: Path, e: Exception) -> str:
+    """One line for a YAML file that did not parse: the file, the line where the parser stopped (when it
+    says), and why; a file that is not text says so."""
+    if isinstance(e, UnicodeDecodeError):
+        return f"{path}: <yaml>: not a text file (not UTF-8)"
+    mark = getattr(e, "problem_mark", None)
+    where = f"line {mark.line + 1}" if mark is not None else "<yaml>"
+    return f"{path}: {where}: not valid YAML ({getattr(e, 'problem', None) or str(e).splitlines()[0]})"
+
+
 def load_world(name_or_path: str | Path, robot_radius: float = DEFAULT_ROBOT_RADIUS) -> World:
     """Load and validate a world by name or path; raises :class:`WorldError` with one clear line."""
     path = resolve_world_path(name_or_path)
     try:
         data = yaml.safe_load(path.read_text())
-    except UnicodeDecodeError:
-        raise WorldError(f"{path}: <yaml>: not a text file (not UTF-8)") from None
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else "<yaml>"
-        raise WorldError(f"{path}: {where}: not valid YAML ({getattr(e, 'problem', e)})") from None
+    except (UnicodeDecodeError, yaml.YAMLError) as e:
+        raise WorldError(yaml_failure(path, e)) from None
     world = parse_world(data, source=str(path), robot_radius=robot_radius)
     world.path = path
     return world

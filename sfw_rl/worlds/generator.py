@@ -379,6 +379,12 @@ class ScenarioGenerator:
         self.roadmap: _Roadmap = world._cache[key]
         if len(self.roadmap.nodes) < 2:
             raise ValueError(f"{world.name}: too little free space for a roadmap")
+        longest = float(self.roadmap.dist[np.isfinite(self.roadmap.dist)].max())
+        if longest < self.cfg.min_path_length:  # no start-goal pair can be drawn: say so now, and why
+            raise ValueError(f"{world.name}: its longest roadmap route is {longest:.1f} m, shorter than "
+                             f"scenario.generator.min_path_length={self.cfg.min_path_length:g}; lower it, or "
+                             f"widen the passages (the roadmap keeps {self.cfg.node_clearance:g} m from walls: "
+                             "scenario.generator.node_clearance)")
         unknown = [h for h in self.cfg.holdout if h not in world.scenarios]
         if unknown:
             raise ValueError(f"scenario.generator.holdout: {world.name} has no scenario {unknown[0]!r}")
@@ -432,8 +438,8 @@ class ScenarioGenerator:
             if not validate_scenario(self.world, scenario, self.planner, self.robot_radius,
                                      self.cfg.ped_clearance):
                 return scenario
-        raise RuntimeError(f"{self.world.name}: no valid scenario after {self.cfg.max_attempts} attempts "
-                           f"(seed {seed}, index {i}); widen scenario.generator's ranges")
+        raise ValueError(f"{self.world.name}: no valid scenario after {self.cfg.max_attempts} attempts "
+                         f"(seed {seed}, index {i}); widen scenario.generator's ranges")
 
     def _free_point(self, rng: np.random.Generator, node: int) -> np.ndarray:
         """A roadmap node moved randomly within its grid cell when that keeps the clearance."""

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from sfw_rl.sim.world import DEFAULT_ROBOT_RADIUS, World, WorldError, parse_world
+from sfw_rl.sim.world import DEFAULT_ROBOT_RADIUS, World, WorldError, parse_world, yaml_failure
 
 MAP_FIELDS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode")
 FREE, OCCUPIED, UNKNOWN = 254, 0, 205  # map_saver's trinary pixel values
@@ -82,7 +82,7 @@ def _read_yaml(path: Path, error: type[Exception], what: str):
     try:
         return yaml.safe_load(path.read_text())
     except (yaml.YAMLError, UnicodeDecodeError) as e:
-        raise error(f"{path}: <yaml>: not valid YAML ({str(e).splitlines()[0]})") from None
+        raise error(yaml_failure(path, e)) from None
 
 
 def read_map(path: str | Path) -> OccupancyMap:

@@ -1,0 +1,36 @@
+"""What may happen to a run folder: no new run inside an old one, and no half-made folder left behind.
+
+Hydra makes the run folder (and writes ``.hydra/`` into it) before an app starts, so both checks are
+about folders Hydra has already touched: :func:`refuse_overwrite` is also run by a run-start callback
+(:mod:`sfw_rl.runs.hydra_callbacks`) before Hydra writes, and :func:`discard_run_dir` removes what
+Hydra made when the app then refuses its input.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+from sfw_rl.runs.checkpoint import BEST, LATEST, CheckpointError, resolve_checkpoint
+
+
+def refuse_overwrite(run_dir: Path, resume: str | None) -> None:
+    """A new run must not write into a folder that already holds one (``hydra.run.dir`` set to an old run):
+    its checkpoints and replay buffer would be replaced. Resuming that very run in place is allowed."""
+    folder = run_dir / "checkpoints"
+    held = [folder / n for n in (LATEST, BEST) if (folder / n).exists()]
+    if not held:
+        return
+    if resume and resolve_checkpoint(resume).resolve() in (folder.resolve(), (folder / LATEST).resolve()):
+        return
+    raise CheckpointError(f"{run_dir}: already holds a run ({held[0].name}); continue it with resume={run_dir}, "
+                          "or choose another hydra.run.dir")
+
+
+def discard_run_dir(run_dir: Path) -> None:
+    """Remove a run folder that holds nothing but Hydra's own files (``.hydra/`` and the app's empty or
+    Hydra-made ``<app>.log``), so bad input, or an export written elsewhere, leaves no half run behind."""
+    if not run_dir.is_dir() or Path.cwd().resolve().is_relative_to(run_dir.resolve()):
+        return  # (never the folder the app runs in, or one above it)
+    if all(p.name == ".hydra" or (p.is_file() and p.suffix == ".log") for p in run_dir.iterdir()):
+        shutil.rmtree(run_dir, ignore_errors=True)
