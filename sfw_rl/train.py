@@ -54,7 +54,7 @@ from sfw_rl.runs.held_out import (
     eval_parts,
     held_out,
 )
-from sfw_rl.runs.logging_utils import make_logger
+from sfw_rl.runs.logging_utils import echo_stdout_to, make_logger
 from sfw_rl.runs.run_folder import discard_run_dir, refuse_overwrite
 from sfw_rl.runs.workers import available_cores, start_worker_server, use_worker_start_method
 from sfw_rl.sim.path import PathError
@@ -589,19 +589,20 @@ def main(dcfg: DictConfig) -> None:
         discard_run_dir(run_dir)
         print(f"config error: {user_message(e)}", file=sys.stderr)
         sys.exit(2)
-    try:
-        summary = trainer.run()
-    except CheckpointError as e:
-        discard_run_dir(run_dir)
-        print(f"checkpoint error: {e}", file=sys.stderr)
-        sys.exit(2)
-    print(f"run folder: {run_dir}")
-    for k in ("checkpoint", "logs"):
-        if k in summary:
-            print(f"{k}: {summary[k]}")
-    if summary:
-        print("evaluation: " + ", ".join(f"{k}={v:.3f}" for k, v in summary.items()
-                                         if k.startswith(("eval/", "baseline_")) and isinstance(v, float)))
+    with echo_stdout_to(run_dir / "train.log"):  # the run folder keeps what the run printed
+        try:
+            summary = trainer.run()
+        except CheckpointError as e:
+            discard_run_dir(run_dir)
+            print(f"checkpoint error: {e}", file=sys.stderr)
+            sys.exit(2)
+        print(f"run folder: {run_dir}")
+        for k in ("checkpoint", "logs"):
+            if k in summary:
+                print(f"{k}: {summary[k]}")
+        if summary:
+            print("evaluation: " + ", ".join(f"{k}={v:.3f}" for k, v in summary.items()
+                                             if k.startswith(("eval/", "baseline_")) and isinstance(v, float)))
 
 
 if __name__ == "__main__":

@@ -55,6 +55,9 @@ def test_smoke_trains_checkpoints_and_evaluates(tmp_path):
     assert "checkpoint:" in r.stdout and "run folder:" in r.stdout
     # the final save rewrites the periodic one at the same frame count: one line for both
     assert r.stdout.count("checkpoint at 128 frames") == 1, r.stdout[-2000:]
+    # and the run folder keeps what the run printed
+    log = (out / "train.log").read_text()
+    assert "checkpoint at 128 frames" in log and f"run folder: {out}" in log and "evaluation: " in log
     best = load_checkpoint(out / "checkpoints" / "best.pt")
     assert best["frames"] in (64, 128)
     load_policy(out / "checkpoints" / "best.pt")
