@@ -4,6 +4,7 @@ by path in the evaluation app."""
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -305,3 +306,22 @@ def test_a_broken_yaml_file_names_its_line(tmp_path, capsys):
     assert main(["import-map", str(path), "--out", str(tmp_path / "w.yaml")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"error: {path}: line 3: not valid YAML ("), err
+
+
+def test_a_placeholder_on_part_of_a_map_says_so(tmp_path, capsys):
+    """Two rooms joined by a 0.5 m gap, too narrow for the roadmap's clearance: the placeholder route stays
+    in the larger room, and its description (printed by import-map) says how much of the free space that is."""
+    img = np.full((70, 130), UNKNOWN, dtype=np.uint8)
+    img[3:67, 3:127] = OCCUPIED
+    img[5:65, 5:75] = FREE   # the larger room, 3.5 x 3 m
+    img[5:65, 80:125] = FREE  # the smaller one, 2.25 x 3 m
+    img[32:42, 75:80] = FREE  # a 0.5 m gap through the 0.25 m wall between them
+    path = _write_map(tmp_path, img)
+    assert main(["import-map", str(path), "--out", str(tmp_path / "w.yaml")]) == 0
+    (sc,) = yaml.safe_load((tmp_path / "w.yaml").read_text())["scenarios"].values()
+    note = re.search(r"It covers the largest connected part of the free space, (\d+)% of it: passages narrower "
+                     r"than about 1\.2 m part it from the rest\.", sc["description"])
+    assert note and 50 < int(note.group(1)) < 75, sc["description"]
+    assert all(p[0] < 3.75 for p in (sc["robot"]["start"], sc["robot"]["goal"]))  # both in the larger room
+    err = capsys.readouterr().err
+    assert err.startswith("import-map: no --scenarios: one placeholder scenario 'traverse': Placeholder: the longest")

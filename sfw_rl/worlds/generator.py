@@ -291,6 +291,7 @@ class _Roadmap:
     neighbours: np.ndarray  # [N,8] node indices, -1 where there is no edge
     weights: np.ndarray  # [N,8] edge lengths (inf where there is no edge)
     dist: np.ndarray  # [N,N] shortest path length over the roadmap
+    cut_off: int = 0  # nodes left out: free space the largest connected part does not reach
 
     def route(self, i: int, j: int) -> np.ndarray:
         """Nodes of a shortest path from ``i`` to ``j`` (descending the distance table)."""
@@ -350,7 +351,7 @@ def _build_roadmap(world: World, spacing: float, clearance: float) -> _Roadmap:
     remap[keep] = np.arange(len(keep))
     sub = neighbours[keep]
     return _Roadmap(nodes[keep], remap[sub], np.where(remap[sub] >= 0, weights[keep], np.inf),
-                    dist[np.ix_(keep, keep)])
+                    dist[np.ix_(keep, keep)], cut_off=n - len(keep))
 
 
 # ------------------------------------------------------------------------------------------ generator

@@ -28,6 +28,7 @@ unknown. Values are map_saver's (free 254, occupied 0, unknown 205) in a binary 
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -319,7 +320,8 @@ def placeholder_scenario(world: World, robot_radius: float = DEFAULT_ROBOT_RADIU
     largest free region, 0.6 m from walls), so that an imported map loads and runs straight away."""
     from .generator import _build_roadmap
 
-    rm = _build_roadmap(world, 0.5, max(0.6, robot_radius + 0.2))
+    clearance = max(0.6, robot_radius + 0.2)
+    rm = _build_roadmap(world, 0.5, clearance)
     if len(rm.nodes) < 2:
         raise WorldError(f"{world.name}: too little free space for a robot of radius {robot_radius} m")
     d = np.where(np.isfinite(rm.dist), rm.dist, -1.0)
@@ -328,8 +330,13 @@ def placeholder_scenario(world: World, robot_radius: float = DEFAULT_ROBOT_RADIU
     step = rm.route(int(i), int(j))[1] - start
     yaw = math.atan2(step[1], step[0])
     length = float(rm.dist[i, j])
+    part = ""
+    if rm.cut_off:  # passages too narrow for the roadmap's clearance split the free space: say which part
+        share = len(rm.nodes) / (len(rm.nodes) + rm.cut_off)
+        part = (f" It covers the largest connected part of the free space, {100 * share:.0f}% of it: passages "
+                f"narrower than about {2 * clearance:.1f} m part it from the rest.")
     return {
-        "description": f"Placeholder: the longest roadmap route across the map ({length:.1f} m), no people.",
+        "description": f"Placeholder: the longest roadmap route across the map ({length:.1f} m), no people.{part}",
         "robot": {"start": [round(float(start[0]), 3), round(float(start[1]), 3), round(yaw, 3)],
                   "goal": [round(float(goal[0]), 3), round(float(goal[1]), 3)]},
         "time_limit": float(min(180.0, round(20.0 + length / 0.25))),
@@ -412,6 +419,9 @@ def import_map(map_yaml: str | Path, out: str | Path, name: str | None = None, t
               f"simplification; edit the map or the scenarios file, not this file)")
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(dump_world(data, header))
+    if scen is None:  # what was put in instead, so a placeholder on part of the map does not go unnoticed
+        (name_, sc), = data["scenarios"].items()
+        print(f"import-map: no --scenarios: one placeholder scenario {name_!r}: {sc['description']}", file=sys.stderr)
     return out
 
 
