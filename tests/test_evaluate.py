@@ -59,10 +59,26 @@ def run_eval(tmp_path: Path, *overrides: str, timeout: int = 300) -> subprocess.
 
 @pytest.mark.integration
 def test_single_scenario_with_sfw_and_dwa(tmp_path):
+    """One scenario under each planner; the DWA run also records (record.mcap=true): one file per episode
+    under recordings/, printed at the end, holding the evaluation's config directly under meta.config and
+    its seed beside world, scenario and method."""
+    from sfw_rl.record import read_episode
+
     for planner in ("sfw", "dwa"):
         out = tmp_path / planner
-        r = run_eval(tmp_path, f"planner={planner}", "scenario=crossing", "plots=false", f"hydra.run.dir={out}")
+        record = ["record.mcap=true", "seed=3"] if planner == "dwa" else []
+        r = run_eval(tmp_path, f"planner={planner}", "scenario=crossing", "plots=false", *record,
+                     f"hydra.run.dir={out}")
         assert r.returncode == 0, r.stderr[-3000:]
+        if record:
+            files = sorted((out / "recordings").glob("*.mcap"))
+            assert [f.name for f in files] == ["default_crossing_planner_0.mcap"]
+            assert f"recordings: {out / 'recordings'} (1 files;" in r.stdout
+            meta = read_episode(files[0]).record.meta
+            assert (meta["world"], meta["scenario"], meta["method"], meta["seed"]) == ("default", "crossing",
+                                                                                      "planner", 3)
+            assert meta["config"]["seed"] == 3 and meta["config"]["planner"]["weights"][4] == 0.0
+            assert "config" not in meta["config"]
         assert "Success %" in r.stdout
         rows = list(csv.DictReader(open(out / "runs.csv")))
         assert len(rows) == 1 and rows[0]["episode"] == "crossing"
@@ -108,20 +124,3 @@ def test_sfw_sac_needs_a_checkpoint(tmp_path):
     r = run_eval(tmp_path, "methods=[sfw_sac]", f"hydra.run.dir={tmp_path / 'x'}")
     assert r.returncode == 2 and "checkpoint" in r.stderr
 
-
-@pytest.mark.integration
-def test_recorded_evaluation_says_where_and_keeps_its_config(tmp_path):
-    """record.mcap=true: one file per episode under recordings/, printed at the end; each holds the
-    evaluation's config directly under meta.config (and its seed beside world, scenario and method)."""
-    from sfw_rl.record import read_episode
-
-    out = tmp_path / "rec"
-    r = run_eval(tmp_path, "methods=[dwa]", "scenario=crossing", "record.mcap=true", "plots=false", "seed=3",
-                 f"hydra.run.dir={out}")
-    assert r.returncode == 0, r.stderr[-3000:]
-    files = sorted((out / "recordings").glob("*.mcap"))
-    assert [f.name for f in files] == ["default_crossing_dwa_0.mcap"]
-    assert f"recordings: {out / 'recordings'} (1 files;" in r.stdout
-    meta = read_episode(files[0]).record.meta
-    assert (meta["world"], meta["scenario"], meta["method"], meta["seed"]) == ("default", "crossing", "dwa", 3)
-    assert meta["config"]["seed"] == 3 and meta["config"]["methods"] == ["dwa"] and "config" not in meta["config"]
