@@ -25,7 +25,8 @@ _SHARED_PREFIXES = ("+experiment=", "experiment=", "hydra/launcher=", "hydra.lau
 
 
 def _time(value: float | None) -> float:
-    return math.inf if value is None or value != value else float(value)
+    """A time to goal for ranking: undefined (no successful run) ranks last."""
+    return math.inf if math.isnan(_number(value)) else float(value)
 
 
 def _read(summary: Path) -> dict | None:
@@ -41,11 +42,6 @@ def _read(summary: Path) -> dict | None:
 def rank(sweep_dir: Path) -> list[dict]:
     """The evaluation jobs under ``sweep_dir``, best first (success, then time to goal)."""
     return _rank_all(sweep_dir)[0]
-
-
-def rank_training(sweep_dir: Path) -> list[dict]:
-    """The training jobs under ``sweep_dir``, best first (final ``eval/success``, then ``eval/return``)."""
-    return _rank_all(sweep_dir)[1]
 
 
 def _rank_all(sweep_dir: Path) -> tuple[list[dict], list[dict]]:
@@ -65,7 +61,9 @@ def _rank_all(sweep_dir: Path) -> tuple[list[dict], list[dict]]:
         elif "eval/success" in data:
             overrides_file = hydra_dir / "overrides.yaml"
             overrides = yaml.safe_load(overrides_file.read_text()) if overrides_file.exists() else []
-            trainings.append({"folder": str(summary.parent), "overrides": [str(o) for o in overrides or []],
+            own = dict(str(o).split("=", 1) for o in overrides or []
+                       if "=" in str(o) and not str(o).startswith(_SHARED_PREFIXES))
+            trainings.append({"folder": str(summary.parent), "overrides": own,
                               "success": 100.0 * _number(data.get("eval/success")),
                               "return": _number(data.get("eval/return")),
                               "baseline": 100.0 * _number(data.get("baseline_sfw/success")),
@@ -89,22 +87,17 @@ def _key(value: float) -> float:
 
 def swept_overrides(jobs: list[dict]) -> list[str]:
     """The overrides' keys whose values differ between the jobs (all of a lone job's own), in order."""
-    def own(job: dict) -> dict[str, str]:
-        pairs = (o.split("=", 1) for o in job["overrides"] if not o.startswith(_SHARED_PREFIXES) and "=" in o)
-        return dict(pairs)
-
-    values = [own(j) for j in jobs]
-    keys = list(dict.fromkeys(k for v in values for k in v))
+    keys = list(dict.fromkeys(k for j in jobs for k in j["overrides"]))
     if len(jobs) == 1:
         return keys
-    return [k for k in keys if len({v.get(k) for v in values}) > 1]
+    return [k for k in keys if len({j["overrides"].get(k) for j in jobs}) > 1]
 
 
 def _print_training(jobs: list[dict]) -> None:
     keys = swept_overrides(jobs)
 
     def name(job: dict) -> str:
-        own = dict(o.split("=", 1) for o in job["overrides"] if "=" in o)
+        own = job["overrides"]
         return " ".join(f"{k}={own[k]}" for k in keys if k in own) or Path(job["folder"]).name
 
     print("| job | eval success % | eval return | static SFW success % | frames |\n|---|---|---|---|---|")

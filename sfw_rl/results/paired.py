@@ -32,29 +32,18 @@ def paired_differences(rows: Sequence[dict], reference: str, keys: Sequence[tupl
     methods = list(dict.fromkeys(r["method"] for r in rows))
     if reference not in methods:
         raise ValueError(f"compare_to: {reference!r} was not evaluated (methods: {', '.join(methods)})")
-    runs: dict[tuple[str, str], list] = {}
-    for r in rows:
-        runs.setdefault((r["world"], r["episode"]), [])
-        if r["run"] not in runs[(r["world"], r["episode"])]:
-            runs[(r["world"], r["episode"])].append(r["run"])
+    ref_runs = [(key[:3], r) for key, r in index.items() if key[3] == reference]  # ((world, episode, run), row)
     out: dict[str, dict[str, tuple[float, float, float]]] = {}
-    for method in methods:
-        if method == reference:
-            continue
+    for method in (m for m in methods if m != reference):
         out[method] = {}
         for key, scale in keys:
-            per_episode = []
-            for (world, episode), ep_runs in runs.items():
-                diffs = []
-                for run in ep_runs:
-                    mine, ref = index.get((world, episode, run, method)), index.get((world, episode, run, reference))
-                    if mine is None or ref is None:
-                        continue
-                    a, b = float(mine[key]), float(ref[key])
-                    if not (math.isnan(a) or math.isnan(b)):
-                        diffs.append(scale * (a - b))
-                if diffs:
-                    per_episode.append(sum(diffs) / len(diffs))
+            by_episode: dict[tuple[str, str], list[float]] = {}
+            for (world, episode, run), ref in ref_runs:
+                mine = index.get((world, episode, run, method))
+                a, b = (math.nan if mine is None else float(mine[key])), float(ref[key])
+                if not (math.isnan(a) or math.isnan(b)):
+                    by_episode.setdefault((world, episode), []).append(scale * (a - b))
+            per_episode = [sum(d) / len(d) for d in by_episode.values()]
             out[method][key] = bootstrap_ci(per_episode, n_boot=n_boot, seed=seed)
     return out
 

@@ -191,7 +191,7 @@ def _paired_section(cfg: EvaluateConfig, rows: list[dict], md: list[str]) -> dic
     diffs = paired_differences(rows, ref, keys, n_boot=cfg.n_boot, seed=cfg.seed)
     seeds = seed_differences(diffs, [k for k, _ in keys])
     title = {k: t for k, t, _ in PAIRED_COLUMNS}
-    shown = [k for k in PAIRED_SHOWN if k in title]
+    shown = PAIRED_SHOWN
 
     def line(method: str, d: dict) -> str:
         return f"| {method} | " + " | ".join(f"{d[k][0]:+.2f} [{d[k][1]:+.2f}, {d[k][2]:+.2f}]"

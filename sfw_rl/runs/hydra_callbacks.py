@@ -14,6 +14,7 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
+from sfw_rl.runs.checkpoint import CheckpointError
 from sfw_rl.runs.run_folder import refuse_overwrite
 
 
@@ -29,6 +30,6 @@ class KeepOldRunFolder(Callback):
             return
         try:
             refuse_overwrite(run_dir, None if resume is None else str(resume))
-        except Exception:  # the app refuses this run with one line; keep Hydra's hands off the old one
+        except (CheckpointError, OSError):  # the app refuses this run with one line; keep Hydra off the old one
             with read_write(config.hydra), open_dict(config.hydra):
                 config.hydra.output_subdir = None
