@@ -272,23 +272,55 @@ def test_corrupt_or_missing_checkpoint_gives_one_line_error(tmp_path):
 
 
 def test_several_policies_get_a_row_over_seeds(tmp_path):
-    # the same runs with sfw / dwa renamed as two seeds of one policy: seed averages of success are
-    # (66.67 + 33.33) / 2 = 50 and (0 + 66.67) / 2 = 33.33; over seeds: mean 41.67, sd 11.785, t(1) = 12.706
+    # the same runs with sfw / dwa renamed as two seeds of one policy. Success cells (crossing, passing):
+    # seed 0 (66.67, 33.33), seed 1 (0, 66.67). Seed means 50 and 33.33 (variance 138.89, / 2 seeds = 69.44);
+    # episode means over seeds 33.33 and 50 (the same 69.44 over 2 episodes): variance of the mean 138.89,
+    # Satterthwaite's df = 138.89^2 / (69.44^2 + 69.44^2) = 2, t(2) = 4.303, half width 4.303 * 11.785 = 50.71
     res = _results()
     res[0].methods = ["sfw_sac@0" if m == "sfw" else "sfw_sac@1" for m in res[0].methods]
     cfg = SimpleNamespace(suite_name="hand", runs=3, n_boot=200, seed=0, plots=False, plot_episodes=None,
                           compare_to=None)
     summary = write_report(cfg, res, tmp_path, elapsed=1.0)
     m, lo, hi = summary["seeds"]["sfw_sac (2 seeds)"]["success"]
-    # half width 105.9: a rate's interval is cut at [0, 100]
-    assert m == pytest.approx(125 / 3) and lo == 0.0 and hi == 100.0
-    # path length (not a rate): seed averages 6.75 and 4.25, mean 5.5, half width 12.706 * 1.7678 / sqrt(2)
+    half = 4.303 * math.sqrt(2 * (100 / 12) ** 2 / 2 + 2 * (100 / 12) ** 2 / 2)
+    # the low end is cut at 0, as a rate must be
+    assert m == pytest.approx(125 / 3) and lo == 0.0 and hi == pytest.approx(125 / 3 + half)
+    # path length (success runs only): cells seed 0 (8.5, 5.0), seed 1 (undefined, 4.25). Seed means 6.75,
+    # 4.25 (variance 3.125, / 2 = 1.5625); episode means 8.5 and 4.625 (variance 7.508, / 2 = 3.754); df =
+    # 5.316^2 / (1.5625^2 + 3.754^2) = 1.71 -> 1, t(1) = 12.706
     m, lo, hi = summary["seeds"]["sfw_sac (2 seeds)"]["path_length"]
-    half = 12.706 * math.sqrt((6.75 - 5.5) ** 2 + (4.25 - 5.5) ** 2) / math.sqrt(2)
+    var = 3.125 / 2 + 2 * (8.5 - 6.5625) ** 2 / 2
+    half = 12.706 * math.sqrt(var)
     assert m == pytest.approx(5.5) and lo == pytest.approx(5.5 - half) and hi == pytest.approx(5.5 + half)
+    # no time-out in any of the 12 runs: the exact bound, not the bootstrap's [0, 0]
+    assert summary["seeds"]["sfw_sac (2 seeds)"]["timeout"] == pytest.approx([0.0, 0.0, 100 * (1 - 0.025 ** (1 / 12))])
     table = {r["method"]: r for r in csv.DictReader(open(tmp_path / "table.csv")) if r["episode"] == "average"}
     assert float(table["sfw_sac (2 seeds)"]["Success %"]) == pytest.approx(125 / 3)
     assert "**sfw_sac (2 seeds)**: mean over seeds" in (tmp_path / "table.md").read_text()
+
+
+def test_a_rate_with_no_event_gets_the_exact_bound(report):
+    _, summary, _ = report
+    # no run of RUNS times out: 0 of 6 runs per method, upper bound 1 - 0.025^(1/6) = 45.9%
+    for method in ("sfw", "dwa"):
+        assert summary["average"][method]["timeout"] == 0.0
+        assert summary["average_ci"][method]["timeout"] == pytest.approx([0.0, 100 * (1 - 0.025 ** (1 / 6))])
+    # a rate with events keeps its bootstrap interval
+    assert summary["average_ci"]["sfw"]["success"][1] < 100.0
+
+
+def test_the_same_episode_name_in_two_worlds_is_two_episodes(tmp_path):
+    a, b = _results()[0], _results()[0]
+    b.world = "v"
+    b.metrics["path_length"] = b.metrics["path_length"] + 100.0
+    cfg = SimpleNamespace(suite_name="hand", runs=3, n_boot=50, seed=0, plots=False, plot_episodes=None,
+                          compare_to=None)
+    summary = write_report(cfg, [a, b], tmp_path, elapsed=1.0)
+    assert summary["episodes"] == ["w/crossing", "w/passing", "v/crossing", "v/passing"]
+    table = {(r["episode"], r["method"]): r for r in csv.DictReader(open(tmp_path / "table.csv"))}
+    assert float(table[("w/crossing", "sfw")]["PL [m]"]) == pytest.approx(8.5)
+    assert float(table[("v/crossing", "sfw")]["PL [m]"]) == pytest.approx(108.5)
+    assert float(table[("average", "sfw")]["PL [m]"]) == pytest.approx((8.5 + 5.0 + 108.5 + 105.0) / 4)
 
 
 def test_summaries_are_strict_json():
@@ -330,7 +362,7 @@ def _row(world, episode, method, run, success, dist=1.0):
 def test_paired_runs_are_matched_by_world_episode_and_run():
     """A run counts only where both methods have it with a defined value; the same episode name in two
     worlds is two episodes; an episode with no pair left is dropped; an unknown reference is refused."""
-    from sfw_rl.results.paired import paired_differences
+    from sfw_rl.results.paired import episode_differences, paired_differences
 
     rows = [_row("a", "e", "ref", 0, False), _row("a", "e", "m", 0, True),          # +1
             _row("a", "e", "ref", 1, True), _row("a", "e", "m", 1, True),           # 0
@@ -338,23 +370,32 @@ def test_paired_runs_are_matched_by_world_episode_and_run():
             _row("b", "e", "ref", 0, True), _row("b", "e", "m", 0, False),          # another world: -1
             _row("b", "f", "ref", 0, True, math.nan), _row("b", "f", "m", 0, True)]  # NaN distance: dropped
     keys = [("success", 100.0), ("min_dist_people", 1.0)]
-    d = paired_differences(rows, "ref", keys, n_boot=100, seed=0)["m"]
+    per_episode = episode_differences(rows, "ref", keys)
+    assert per_episode["m"]["success"] == pytest.approx({("a", "e"): 50.0, ("b", "e"): -100.0, ("b", "f"): 0.0})
+    d = paired_differences(per_episode, n_boot=100, seed=0)["m"]
     assert d["success"][0] == pytest.approx((50.0 - 100.0 + 0.0) / 3)  # episodes a/e, b/e, b/f
     assert d["min_dist_people"][0] == pytest.approx(0.0)  # a/e and b/e only: b/f has no defined pair
     with pytest.raises(ValueError, match=r"^compare_to: 'nope' was not evaluated \(methods: ref, m\)$"):
-        paired_differences(rows, "nope", keys, n_boot=100, seed=0)
+        episode_differences(rows, "nope", keys)
 
 
-def test_seed_rows_of_a_paired_difference_are_student_t_over_seeds():
+def test_seed_rows_of_a_paired_difference_count_seeds_and_episodes():
     from sfw_rl.results.paired import seed_differences
-    from sfw_rl.results.stats import seed_interval
+    from sfw_rl.results.stats import seed_episode_interval
 
-    diffs = {"sfw_sac@0": {"success": (2.0, 0, 0)}, "sfw_sac@1": {"success": (4.0, 0, 0)},
-             "sfw_sac@2": {"success": (9.0, 0, 0)}, "dwa": {"success": (-5.0, 0, 0)}}
+    e1, e2 = ("w", "e1"), ("w", "e2")
+    diffs = {"sfw_sac@0": {"success": {e1: 1.0, e2: 3.0}}, "sfw_sac@1": {"success": {e1: 3.0, e2: 5.0}},
+             "sfw_sac@2": {"success": {e1: 5.0, e2: 7.0}}, "dwa": {"success": {e1: -5.0, e2: -5.0}}}
     seeds = seed_differences(diffs, ["success"])
     assert set(seeds) == {"sfw_sac (3 seeds)"}
-    assert seeds["sfw_sac (3 seeds)"]["success"] == pytest.approx(seed_interval([2.0, 4.0, 9.0]))
-    assert seed_differences({"sfw_sac@0": {"success": (1.0, 0, 0)}}, ["success"]) == {}  # one seed: no row
+    # the hand case of tests/test_stats.py: mean 4, half width 4.303 * sqrt(4 / 3 + 1)
+    half = 4.303 * math.sqrt(4 / 3 + 1)
+    assert seeds["sfw_sac (3 seeds)"]["success"] == pytest.approx((4.0, 4.0 - half, 4.0 + half))
+    # an episode one seed lacks is a NaN cell of that seed
+    diffs["sfw_sac@2"]["success"] = {e1: 5.0}
+    assert seed_differences(diffs, ["success"])["sfw_sac (3 seeds)"]["success"] == pytest.approx(
+        seed_episode_interval([[1.0, 3.0], [3.0, 5.0], [5.0, math.nan]]))
+    assert seed_differences({"sfw_sac@0": {"success": {e1: 1.0}}}, ["success"]) == {}  # one seed: no row
 
 
 @pytest.mark.parametrize("compare_to, checkpoints, message", [

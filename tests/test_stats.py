@@ -114,10 +114,23 @@ def test_stratified_hand_case_one_group_varies() -> None:
     from sfw_rl.results.stats import stratified_bootstrap_ci
 
     # group A constant 2; group B = {0, 1}: its resampled mean is 0, 0.5, 1 with probability 1/4, 1/2, 1/4,
-    # so the mean of group means is 1, 1.25, 1.5; the 2.5% and 97.5% quantiles are 1 and 1.5
+    # widened by sqrt(2 / 1) around 0.5 to 0.5 -+ 0.7071 (plug-in variance 1/8 -> unbiased 1/4), so the mean
+    # of group means is 1.25 -+ 0.35355; with 4000 resamples the 2.5% and 97.5% quantiles are those extremes
     mean, low, high = stratified_bootstrap_ci([[2.0, 2.0, 2.0], [0.0, 1.0]], n_boot=4000, seed=5)
     assert mean == pytest.approx(1.25)  # pooled runs would give 7 / 5 = 1.4
-    assert (low, high) == pytest.approx((1.0, 1.5), abs=1e-12)
+    half = math.sqrt(2.0) * 0.5 / 2
+    assert (low, high) == pytest.approx((1.25 - half, 1.25 + half), abs=1e-12)
+
+
+def test_stratified_widening_makes_the_resampled_variance_unbiased() -> None:
+    from sfw_rl.results.stats import stratified_bootstrap_ci
+
+    # 200 groups of 2 runs drawn from N(0, 1): the mean of group means has variance 1 / (2 * 200) = 1 / 400,
+    # so its 95% interval is about -+1.96 / 20 = -+0.098 wide on each side; without the sqrt(2) widening
+    # the plug-in bootstrap gives about -+0.069 (sqrt(1/2) of it)
+    x = np.random.default_rng(5).normal(0.0, 1.0, size=(200, 2))
+    mean, low, high = stratified_bootstrap_ci(list(x), n_boot=4000, seed=1)
+    assert (high - low) / 2 == pytest.approx(1.959964 / 20, rel=0.12)
 
 
 def test_stratified_interval_resamples_within_groups_only() -> None:
@@ -131,6 +144,8 @@ def test_stratified_interval_resamples_within_groups_only() -> None:
     rng = np.random.default_rng(9)
     ma = a[rng.integers(0, a.size, size=(n_boot, a.size))].mean(axis=1)  # groups in order, one rng
     mb = b[rng.integers(0, b.size, size=(n_boot, b.size))].mean(axis=1)
+    ma = a.mean() + math.sqrt(20 / 19) * (ma - a.mean())  # each widened by sqrt(n / (n - 1))
+    mb = b.mean() + math.sqrt(5 / 4) * (mb - b.mean())
     means = np.sort((ma + mb) / 2)
     mean, low, high = stratified_bootstrap_ci([a, b], n_boot=n_boot, seed=9)
     assert mean == pytest.approx((a.mean() + b.mean()) / 2)
@@ -149,7 +164,10 @@ def test_defaults_are_1000_resamples_seed_0_and_95_percent() -> None:
     means = np.sort(x[idx].mean(axis=1))
     want = (x.mean(), _quantile(means, 0.025), _quantile(means, 0.975))
     assert bootstrap_ci(x) == pytest.approx(want, abs=1e-12)
-    assert stratified_bootstrap_ci([x]) == pytest.approx(want, abs=1e-12)  # one group: the plain bootstrap
+    # one group: the plain bootstrap, widened by sqrt(n / (n - 1)) around the mean
+    widen = math.sqrt(25 / 24)
+    assert stratified_bootstrap_ci([x]) == pytest.approx(
+        (x.mean(), x.mean() + widen * (want[1] - x.mean()), x.mean() + widen * (want[2] - x.mean())), abs=1e-12)
 
 
 @pytest.mark.parametrize("name", ["bootstrap_ci", "stratified_bootstrap_ci"])
@@ -186,7 +204,43 @@ def test_seed_interval_is_the_student_t_interval():
     # 3 seeds 70, 80, 90: mean 80, sd 10, half width 4.303 * 10 / sqrt(3) = 24.843
     m, lo, hi = seed_interval([70.0, 80.0, 90.0])
     assert m == 80.0 and lo == pytest.approx(80 - 24.8434, abs=1e-3) and hi == pytest.approx(80 + 24.8434, abs=1e-3)
-    assert seed_interval([0.5]) == (0.5, 0.5, 0.5)
+    m, lo, hi = seed_interval([0.5])  # one seed: no spread to estimate
+    assert m == 0.5 and math.isnan(lo) and math.isnan(hi)
     assert all(math.isnan(v) for v in seed_interval([math.nan]))
     assert t_quantile_975(2) == 4.303
     assert t_quantile_975(20) == pytest.approx(2.086, abs=2e-3) and t_quantile_975(60) == pytest.approx(2.000, abs=2e-3)
+
+
+def test_seed_episode_interval_counts_seeds_and_episodes():
+    from sfw_rl.results.stats import seed_episode_interval, seed_interval
+
+    # 3 seeds x 2 episodes [[1, 3], [3, 5], [5, 7]]: seed means 2, 4, 6 (variance 4, / 3 seeds = 1.3333);
+    # episode means 3, 5 (variance 2, / 2 episodes = 1); variance of the mean 2.3333, Satterthwaite's
+    # df = 2.3333^2 / (1.3333^2 / 2 + 1^2 / 1) = 2.88 -> 2, t = 4.303, half width 4.303 * sqrt(2.3333) = 6.573
+    m, lo, hi = seed_episode_interval([[1.0, 3.0], [3.0, 5.0], [5.0, 7.0]])
+    half = 4.303 * math.sqrt(4 / 3 + 1)
+    assert m == pytest.approx(4.0) and (lo, hi) == pytest.approx((4.0 - half, 4.0 + half), abs=1e-9)
+    # Student-t over the seed means alone would be 4.303 * 2 / sqrt(3) = 4.969 each side: narrower
+    assert seed_interval([2.0, 4.0, 6.0])[2] - 4.0 < half
+    # one episode: only the seeds vary, and it is the Student-t over seeds
+    assert seed_episode_interval([[2.0], [4.0], [9.0]]) == pytest.approx(seed_interval([2.0, 4.0, 9.0]))
+    # a seed with no defined cell is left out; NaN cells are skipped in their seed's and episode's means
+    assert seed_episode_interval([[2.0, math.nan], [math.nan, math.nan], [4.0, 6.0]])[0] == pytest.approx((2 + 5) / 2)
+    m, lo, hi = seed_episode_interval([[0.7, 0.9]])  # one seed: NaN bounds
+    assert m == pytest.approx(0.8) and math.isnan(lo) and math.isnan(hi)
+    assert seed_episode_interval([[1.0, 1.0], [1.0, 1.0]]) == (1.0, 1.0, 1.0)
+    with pytest.raises(ValueError, match=r"expected cells \[seeds, episodes\], got shape \(3,\)"):
+        seed_episode_interval([1.0, 2.0, 3.0])
+
+
+def test_no_event_bound_is_the_exact_clopper_pearson_bound():
+    from sfw_rl.results.stats import no_event_bound
+
+    # at the bound, seeing 0 events in n trials has probability exactly alpha / 2
+    for n in (1, 6, 128, 1000):
+        p = no_event_bound(n)
+        assert (1 - p) ** n == pytest.approx(0.025)
+    assert no_event_bound(128) == pytest.approx(0.028408, abs=1e-6)  # ~ the rule of three's 3.69 / n
+    assert no_event_bound(10, alpha=0.1) == pytest.approx(1 - 0.05 ** 0.1)
+    with pytest.raises(ValueError, match="no_event_bound: n must be >= 1, got 0"):
+        no_event_bound(0)

@@ -11,8 +11,8 @@ from typing import TYPE_CHECKING
 import torch
 
 from sfw_rl.results.metrics import PROXEMICS_BANDS, json_safe
-from sfw_rl.results.paired import paired_differences, seed_differences
-from sfw_rl.results.stats import bootstrap_ci, seed_interval, stratified_bootstrap_ci
+from sfw_rl.results.paired import episode_differences, paired_differences, seed_differences
+from sfw_rl.results.stats import bootstrap_ci, no_event_bound, seed_episode_interval, stratified_bootstrap_ci
 
 if TYPE_CHECKING:
     from sfw_rl.evaluate import EvaluateConfig, WorldResult
@@ -36,31 +36,52 @@ COLUMNS = (
 # pair a run with a failed one), and of them the table.md shows these
 PAIRED_COLUMNS = tuple((key, title, scale) for key, title, scale, success_only in COLUMNS if not success_only)
 PAIRED_SHOWN = ("success", "collision", "timeout", "proxemics_intimate", "person_collisions")
+# the outcome rates: each run is 0 or 1, so a rate with no event (or only events) has an exact bound
+OUTCOME_KEYS = ("success", "collision", "timeout")
+OUTCOME_TITLES = tuple(title for key, title, _, _ in COLUMNS if key in OUTCOME_KEYS)
 
 ORACLE_NOTE = ("", "oracle_static is an upper bound, not a method: each episode gets the weight set of a fixed grid "
                    "that did best on that episode (sfw_rl/baselines.py).")
 
 
-def seed_rows(averages: list[dict], titles: list[str]) -> list[dict]:
+def seed_rows(averages: list[dict], table: list[dict], titles: list[str]) -> list[dict]:
     """One row per method evaluated with several policies (``sfw_sac@0``, ``sfw_sac@1``, ...): the mean over
-    seeds of each seed's average row, and the Student-t interval over seeds."""
+    seeds of each seed's average row, with the 95% interval over seeds and episodes
+    (:func:`seed_episode_interval`, from each seed's per-episode cells in ``table``)."""
     by_base: dict[str, list[dict]] = {}
     for a in averages:
         base, at, k = a["method"].partition("@")
         if at and k.isdigit():
             by_base.setdefault(base, []).append(a)
+    cells: dict[str, list[dict]] = {}
+    for t in table:
+        cells.setdefault(t["method"], []).append(t)
     out = []
     for base, rows in by_base.items():
         if len(rows) < 2:
             continue
         row = {"episode": "average", "method": f"{base} ({len(rows)} seeds)", "runs": sum(r["runs"] for r in rows)}
         for k in titles:
-            m, lo, hi = seed_interval([r[k] for r in rows])
-            if k.endswith(" %"):  # a rate: the interval is cut at what a rate can be
+            per_seed = [[t[k] for t in cells[r["method"]]] for r in rows]
+            m, lo, hi = seed_episode_interval(per_seed)
+            exact = (_no_event_interval([v / 100.0 for seed in per_seed for v in seed], row["runs"], 100.0)
+                     if k in OUTCOME_TITLES else None)
+            if exact is not None:
+                lo, hi = exact
+            elif k.endswith(" %"):  # a rate: the interval is cut at what a rate can be
                 lo, hi = max(lo, 0.0), min(hi, 100.0)
             row[k], row[f"{k} CI"] = m, (lo, hi)
         out.append(row)
     return out
+
+
+def _no_event_interval(rates: list[float], runs: int, scale: float) -> tuple[float, float] | None:
+    """The exact interval, scaled, of an outcome that never (every rate 0) or always (every rate 1) happened
+    in ``runs`` runs; None when the rates differ (the bootstrap's interval stands)."""
+    if not rates or any(v != rates[0] for v in rates) or rates[0] not in (0.0, 1.0):
+        return None
+    bound = scale * no_event_bound(runs)
+    return (0.0, bound) if rates[0] == 0.0 else (scale - bound, scale)
 
 
 def _fmt(x: float, digits: int = 2) -> str:
@@ -91,11 +112,16 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
         w.writerows(rows)
 
     methods = list(dict.fromkeys(r["method"] for r in rows))
-    episodes = list(dict.fromkeys(r["episode"] for r in rows))
+    # an episode is a (world, name) pair: the same name in two worlds is two episodes, shown as world/name
+    episode_keys = list(dict.fromkeys((r["world"], r["episode"]) for r in rows))
+    names = [name for _, name in episode_keys]
+    label = {(w, n): (n if names.count(n) == 1 else f"{w}/{n}") for w, n in episode_keys}
+    episodes = [label[k] for k in episode_keys]
+    episode_of = {id(r): label[(r["world"], r["episode"])] for r in rows}
     table: list[dict] = []
     for ep in episodes:
         for me in methods:
-            sel = [r for r in rows if r["episode"] == ep and r["method"] == me]
+            sel = [r for r in rows if episode_of[id(r)] == ep and r["method"] == me]
             succ = torch.tensor([r["success"] for r in sel], dtype=torch.bool)
             entry = {"episode": ep, "method": me, "runs": len(sel)}
             for key, title, scale, so in COLUMNS:
@@ -108,7 +134,10 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
     one_run = cfg.runs == 1
     interval_note = ("Average rows: 95% bootstrap interval with the episodes resampled (one run each: the spread "
                      "over scenarios)." if one_run else "Average rows: 95% bootstrap interval with the runs "
-                     "resampled within each episode (the spread between runs of these episodes).")
+                     "resampled within each episode (the spread between runs of these episodes; widened by "
+                     "sqrt(n/(n-1)) for n runs).")
+    interval_note += (" A success, collision or time-out rate with no event (or only events) gets the exact "
+                      "Clopper-Pearson bound instead of the bootstrap's zero width.")
     for me in methods:
         sel = [r for r in rows if r["method"] == me]
         avg = {"episode": "average", "method": me, "runs": len(sel)}
@@ -116,7 +145,7 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
             # the mean of the per-episode cells, with runs resampled within each episode for the interval
             groups = []
             for ep in episodes:
-                ep_runs = [r for r in sel if r["episode"] == ep]
+                ep_runs = [r for r in sel if episode_of[id(r)] == ep]
                 vals = torch.tensor([float(r[key]) for r in ep_runs],
                                     dtype=torch.float64)
                 if so:
@@ -127,12 +156,15 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
                 mean, lo, hi = bootstrap_ci(means, n_boot=cfg.n_boot, seed=cfg.seed)
             else:
                 mean, lo, hi = stratified_bootstrap_ci(groups, n_boot=cfg.n_boot, seed=cfg.seed)
+            exact = _no_event_interval([float(r[key]) for r in sel], len(sel), scale) if key in OUTCOME_KEYS else None
+            if exact is not None:
+                lo, hi = exact
             avg[title] = mean
             avg[f"{title} CI"] = (lo, hi)
         averages.append(avg)
 
     titles = [c[1] for c in COLUMNS]
-    seeds = seed_rows(averages, titles)
+    seeds = seed_rows(averages, table, titles)
     with open(out_dir / "table.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["episode", "method", "runs", *titles, *(f"{t} ci_low" for t in titles),
@@ -153,8 +185,9 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
         md.append(f"| **average** | **{a['method']}** | " + " | ".join(
             f"{_fmt(a[k])} [{_fmt(a[k + ' CI'][0])}, {_fmt(a[k + ' CI'][1])}]" for k in titles) + " |")
     for a in seeds:
-        md += ["", f"**{a['method']}**: mean over seeds of each seed's average, with the 95% Student-t interval "
-               "over seeds.", "", "| Method | " + " | ".join(titles) + " |", "|---|" + "---|" * len(titles),
+        md += ["", f"**{a['method']}**: mean over seeds of each seed's average, with a 95% interval over seeds "
+               "and episodes (Student-t, variance = var(seed means) / seeds + var(episode means) / episodes).", "",
+               "| Method | " + " | ".join(titles) + " |", "|---|" + "---|" * len(titles),
                f"| {a['method']} | " + " | ".join(
                    f"{_fmt(a[k])} [{_fmt(a[k + ' CI'][0])}, {_fmt(a[k + ' CI'][1])}]" for k in titles) + " |"]
     paired = _paired_section(cfg, rows, md)
@@ -188,8 +221,9 @@ def _paired_section(cfg: EvaluateConfig, rows: list[dict], md: list[str]) -> dic
     if not ref:
         return None
     keys = [(k, scale) for k, _, scale in PAIRED_COLUMNS]
-    diffs = paired_differences(rows, ref, keys, n_boot=cfg.n_boot, seed=cfg.seed)
-    seeds = seed_differences(diffs, [k for k, _ in keys])
+    per_episode = episode_differences(rows, ref, keys)
+    diffs = paired_differences(per_episode, n_boot=cfg.n_boot, seed=cfg.seed)
+    seeds = seed_differences(per_episode, [k for k, _ in keys])
     title = {k: t for k, t, _ in PAIRED_COLUMNS}
     shown = PAIRED_SHOWN
 
@@ -199,9 +233,10 @@ def _paired_section(cfg: EvaluateConfig, rows: list[dict], md: list[str]) -> dic
 
     md += ["", f"**Paired difference to {ref}**: each method minus {ref} on the same runs (the same "
            "randomisation draw), averaged per episode, then over episodes; 95% bootstrap interval over the "
-           "episodes. Seed rows: the mean of the seeds' differences, 95% Student-t interval over seeds.", "",
+           "episodes. Seed rows: the mean of the seeds' differences, 95% interval over seeds and episodes "
+           "(Student-t, variance = var(seed means) / seeds + var(episode means) / episodes).", "",
            "| Method | " + " | ".join(title[k] for k in shown) + " |", "|---|" + "---|" * len(shown),
            *(line(m, d) for m, d in diffs.items()), *(line(m, d) for m, d in seeds.items())]
-    return {"reference": ref, "interval": "bootstrap over episodes (seeds: Student-t over seeds)",
+    return {"reference": ref, "interval": "bootstrap over episodes (seeds: Student-t over seeds and episodes)",
             "methods": {m: {k: list(v) for k, v in d.items()} for m, d in diffs.items()},
             "seeds": {m: {k: list(v) for k, v in d.items()} for m, d in seeds.items()}}
