@@ -96,9 +96,9 @@ def _cell(values: torch.Tensor, success: torch.Tensor, scale: float, success_onl
     return float(v.mean() * scale) if v.numel() else float("nan")
 
 
-def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path, elapsed: float) -> dict:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    rows: list[dict] = []  # one per run
+def run_rows(results: list[WorldResult]) -> list[dict]:
+    """One dict per run (the rows of runs.csv): world, episode, method, run, the three outcomes, every metric."""
+    rows: list[dict] = []
     for res in results:
         m = {k: v.detach().cpu() for k, v in res.metrics.items()}
         for i, (name, method, run) in enumerate(zip(res.names, res.methods, res.runs, strict=True)):
@@ -106,6 +106,20 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
                          "success": bool(res.batch.success[i]), "collision": bool(res.batch.collision[i]),
                          "timeout": bool(res.batch.timeout[i]),
                          **{k: float(v[i]) for k, v in m.items() if k != "success"}})
+    return rows
+
+
+def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path, elapsed: float) -> dict:
+    """The report of an evaluation: :func:`write_tables` over its runs, plus the plots (``cfg.plots``)."""
+    return write_tables(cfg, run_rows(results), out_dir, elapsed, results)
+
+
+def write_tables(cfg: EvaluateConfig, rows: list[dict], out_dir: Path, elapsed: float,
+                 results: list[WorldResult] | None = None, extra: dict | None = None) -> dict:
+    """runs.csv, table.csv, table.md and summary.json from the runs ``rows`` (:func:`run_rows`; also what
+    ``python -m sfw_rl.tables`` reads back from runs.csv); the plots too when ``results`` are given.
+    ``extra``: more top-level entries for summary.json (where merged runs came from)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
     with open(out_dir / "runs.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
@@ -203,8 +217,9 @@ def write_report(cfg: EvaluateConfig, results: list[WorldResult], out_dir: Path,
                          for a in seeds}}
     if paired is not None:
         summary["paired"] = paired
+    summary.update(extra or {})
     (out_dir / "summary.json").write_text(json.dumps(json_safe(summary), indent=2))  # NaN (no successful run) -> null
-    if cfg.plots:
+    if cfg.plots and results is not None:
         from sfw_rl.results.plots import proxemics_chart, trajectory_plots
 
         proxemics_chart(rows, methods, out_dir / "proxemics.png")
