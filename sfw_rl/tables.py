@@ -18,7 +18,9 @@ fact (evaluate the new checkpoints beside one baseline, then merge with the firs
   checkpoints stay @0-@2, folder 2's @0 becomes @3, ...), and summary.json lists the checkpoints in the
   new order.
 
-Nothing is overwritten: ``--out`` must not hold a report already.
+Nothing is overwritten: ``--out`` must not hold a report already. The new folder also gets
+``evaluation.yaml`` (the settings its runs were made with, the merged checkpoint list), so it can itself be
+re-tabulated or merged again, as a folder of ``evaluate`` can through its ``.hydra/config.yaml``.
 """
 
 from __future__ import annotations
@@ -76,9 +78,15 @@ def _outcome(text: str) -> bool:
     return text == "True"
 
 
+SETTINGS_FILE = "evaluation.yaml"
+
+
 def read_settings(folder: Path) -> dict:
-    """The evaluate config the folder was made with (Hydra's ``.hydra/config.yaml``)."""
-    path = folder / ".hydra" / "config.yaml"
+    """The evaluate config the folder was made with: Hydra's ``.hydra/config.yaml`` for a folder of
+    ``evaluate``, ``evaluation.yaml`` for one this app wrote."""
+    path = folder / SETTINGS_FILE
+    if not path.exists():
+        path = folder / ".hydra" / "config.yaml"
     try:
         cfg = yaml.safe_load(path.read_text())
     except OSError as e:
@@ -175,6 +183,9 @@ def main(argv: list[str] | None = None) -> int:
         if checkpoints:
             extra["checkpoints"] = checkpoints
         write_tables(cfg, rows, args.out, elapsed, extra=extra)
+        kept = {**settings, "compare_to": compare_to, "checkpoint": None if checkpoints else settings.get("checkpoint"),
+                "checkpoints": checkpoints or settings.get("checkpoints") or [], "sources": extra["sources"]}
+        (args.out / SETTINGS_FILE).write_text(yaml.safe_dump(kept, sort_keys=False))
     except TablesError as e:
         print(f"tables: {e}", file=sys.stderr)
         return 2

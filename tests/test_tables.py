@@ -73,6 +73,10 @@ def test_evaluations_merge_with_their_seeds_renumbered(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["methods"] == ["dwa", "sfw_sac@0", "sfw_sac@1", "sfw_sac@2", "sfw_sac@3"]
     assert summary["checkpoints"] == ["p0.pt", "p1.pt", "p2.pt", "p3.pt"]
+    # the merged folder is itself an evaluation folder: it can be re-tabulated (and merged again)
+    assert main([str(out), "--out", str(tmp_path / "again"), "--compare-to", "dwa"]) == 0
+    assert (tmp_path / "again" / "table.csv").read_text() == (out / "table.csv").read_text()
+    assert json.loads((tmp_path / "again" / "summary.json").read_text())["checkpoints"] == summary["checkpoints"]
     # b's sfw_sac@1 won every run: it is the merged @3; dwa is kept once (4 runs, not 8)
     assert summary["average"]["sfw_sac@3"]["success"] == pytest.approx(100.0)
     assert _averages(out)["dwa"]["runs"] == "4"
