@@ -10,13 +10,15 @@ statistics.
 Several folders are merged run by run, which is how training seeds are added to an evaluation after the
 fact (evaluate the new checkpoints beside one baseline, then merge with the first evaluation):
 
-* the folders must have evaluated the same episodes with the same draws (the same scenario set, evaluation
-  seed and number of runs), since paired differences pair runs by their draw;
-* a method evaluated in several folders (a baseline) must have given the same runs in each, to the last
-  digit: that checks the draws really were shared, and the baseline is kept once;
-* each folder's ``sfw_sac@<i>`` are renumbered after those of the folders before it (folder 1's three
-  checkpoints stay @0-@2, folder 2's @0 becomes @3, ...), and summary.json lists the checkpoints in the
-  new order.
+* the folders must have evaluated the same episodes with the same draws: every setting the same (the
+  scenario set, evaluation seed, number of runs, simulator, planner, ...) but the methods, checkpoints and
+  reporting ones, since paired differences pair runs by their draw;
+* every folder shares a method with the folders before it (a baseline), and that method must have given
+  the same runs in each, to the last digit: that checks the draws really were shared; it is kept once;
+* each folder's policies are renumbered after those of the folders before it (folder 1's three
+  checkpoints stay @0-@2, folder 2's @0, or its plain ``sfw_sac`` if it had one checkpoint, becomes @3,
+  ...), a checkpoint evaluated in two folders is refused (it would count as two seeds), and summary.json
+  lists the checkpoints in the new order.
 
 Nothing is overwritten: ``--out`` must not hold a report already. The new folder also gets
 ``evaluation.yaml`` (the settings its runs were made with, the merged checkpoint list), so it can itself be
@@ -29,6 +31,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -39,8 +42,12 @@ from sfw_rl.results.report import COLUMNS, write_tables
 
 OUTCOMES = ("success", "collision", "timeout")
 TEXT_FIELDS = ("world", "episode", "method")
-# the evaluate settings that decide which runs a folder holds: merged folders must agree on them
+# the evaluate settings every folder must have (they decide which runs it holds)
 SAME_DRAWS = ("scenario", "suite_name", "seed", "runs")
+# the settings that do not change a method's runs (what else ran, how it is reported, threads): merged
+# folders must agree on every other one
+NOT_DRAWS = ("checkpoint", "checkpoints", "methods", "compare_to", "n_boot", "plots", "plot_episodes", "threads",
+             "name", "record", "sources")
 
 
 class TablesError(ValueError):
@@ -109,51 +116,67 @@ def _same(a: dict, b: dict) -> str | None:
     return None
 
 
+def _checkpoints(settings: dict) -> list[str]:
+    single = [settings["checkpoint"]] if settings.get("checkpoint") else []
+    return [*single, *(settings.get("checkpoints") or [])]
+
+
 def merge(folders: list[Path]) -> tuple[list[dict], dict, list[str]]:
     """The runs of every folder as one evaluation: (rows, settings of the first folder, checkpoints in the
-    merged ``sfw_sac@<i>`` order)."""
-    first_settings = None
+    merged ``sfw_sac@<i>`` order; empty when there is one policy in all, which keeps its plain name)."""
+    loaded = [(folder, read_settings(folder), read_runs(folder)) for folder in folders]
+    first, first_settings, first_runs = loaded[0]
+    numbered = sum(len(_checkpoints(settings)) for _, settings, _ in loaded) > 1
+    columns = list(first_runs[0])
+    draws = {(r["world"], r["episode"], r["run"]) for r in first_runs}
     rows: list[dict] = []
     seen: dict[tuple, dict] = {}  # (world, episode, run, method) -> row, for the methods kept once
-    draws: set[tuple] | None = None
     checkpoints: list[str] = []
-    for folder in folders:
-        settings, runs = read_settings(folder), read_runs(folder)
-        if first_settings is None:
-            first_settings = settings
-        else:
-            for k in SAME_DRAWS:
-                if settings[k] != first_settings[k]:
-                    raise TablesError(f"{folder}: evaluated with another {k} than {folders[0]}, so its runs are "
-                                      "not the same draws and cannot be paired")
-        folder_draws = {(r["world"], r["episode"], r["run"]) for r in runs}
-        if draws is not None and folder_draws != draws:
-            raise TablesError(f"{folder}: holds other episodes or runs than {folders[0]} "
-                              f"({len(folder_draws ^ draws)} differ)")
-        draws = folder_draws
+    origin: dict[str, Path] = {}  # checkpoint -> the folder that evaluated it
+    methods_before: set[str] = set()
+    for folder, settings, runs in loaded:
+        if folder is not first:
+            differs = [k for k in sorted(set(settings) | set(first_settings))
+                       if k not in NOT_DRAWS and settings.get(k) != first_settings.get(k)]
+            if differs:
+                raise TablesError(f"{folder}: evaluated with another {differs[0]} than {first}, so its runs are not "
+                                  "the same draws and cannot be merged")
+            if list(runs[0]) != columns:
+                raise TablesError(f"{folder}: its runs.csv has other columns than {first}'s")
+            folder_draws = {(r["world"], r["episode"], r["run"]) for r in runs}
+            if folder_draws != draws:
+                raise TablesError(f"{folder}: holds other episodes or runs than {first} "
+                                  f"({len(folder_draws ^ draws)} differ)")
+        for path in _checkpoints(settings):
+            if os.path.normpath(path) in origin:
+                raise TablesError(f"{folder}: checkpoint {path} was evaluated in {origin[os.path.normpath(path)]} "
+                                  "too; a seed counted twice would narrow the seeds' interval")
+            origin[os.path.normpath(path)] = folder
         offset = len(checkpoints)
-        single = [settings["checkpoint"]] if settings.get("checkpoint") else []
-        paths = [*single, *(settings.get("checkpoints") or [])]
-        several = len(paths) > 1
-        checkpoints += paths if several else []
+        checkpoints += _checkpoints(settings)
+        folder_methods: set[str] = set()
         for r in runs:
-            base, at, k = r["method"].partition("@")
-            if several and base == "sfw_sac" and at and k.isdigit():
+            method = "sfw_sac@0" if numbered and r["method"] == "sfw_sac" else r["method"]  # a one-policy folder
+            base, at, k = method.partition("@")
+            if numbered and base == "sfw_sac" and at and k.isdigit():
                 rows.append({**r, "method": f"sfw_sac@{offset + int(k)}"})
                 continue
-            key = (r["world"], r["episode"], r["run"], r["method"])
+            folder_methods.add(method)
+            key = (r["world"], r["episode"], r["run"], method)
             if key in seen:
                 differs = _same(r, seen[key])
                 if differs is not None:
-                    raise TablesError(f"{folder}: {r['method']} gave another {differs} than in an earlier folder "
-                                      f"({r['world']} {r['episode']} run {r['run']}): a method in several folders "
-                                      "must have run the same draws (evaluate several checkpoints with "
-                                      "checkpoints=[...], so each is its own sfw_sac@<i>)")
+                    raise TablesError(f"{folder}: {method} gave another {differs} than in an earlier folder "
+                                      f"({r['world']} {r['episode']} run {r['run']}), so the folders did not run "
+                                      "the same draws")
                 continue
             seen[key] = r
             rows.append(r)
-    assert first_settings is not None
-    return rows, first_settings, checkpoints
+        if folder is not first and not folder_methods & methods_before:
+            raise TablesError(f"{folder}: shares no method with the folders before it, so nothing checks that it "
+                              "ran their draws; evaluate one baseline (e.g. static_best) in every folder")
+        methods_before |= folder_methods
+    return rows, first_settings, checkpoints if numbered else []
 
 
 def main(argv: list[str] | None = None) -> int:

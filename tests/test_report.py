@@ -292,8 +292,9 @@ def test_several_policies_get_a_row_over_seeds(tmp_path):
     var = 3.125 / 2 + 2 * (8.5 - 6.5625) ** 2 / 2
     half = 12.706 * math.sqrt(var)
     assert m == pytest.approx(5.5) and lo == pytest.approx(5.5 - half) and hi == pytest.approx(5.5 + half)
-    # no time-out in any of the 12 runs: the exact bound, not the bootstrap's [0, 0]
-    assert summary["seeds"]["sfw_sac (2 seeds)"]["timeout"] == pytest.approx([0.0, 0.0, 100 * (1 - 0.025 ** (1 / 12))])
+    # no time-out in any of the 12 runs: the exact bound, not the bootstrap's [0, 0], and over the 2 episodes
+    # (an episode's runs, and its seeds, are not independent trials of the rate the row speaks of)
+    assert summary["seeds"]["sfw_sac (2 seeds)"]["timeout"] == pytest.approx([0.0, 0.0, 100 * (1 - 0.025 ** (1 / 2))])
     table = {r["method"]: r for r in csv.DictReader(open(tmp_path / "table.csv")) if r["episode"] == "average"}
     assert float(table["sfw_sac (2 seeds)"]["Success %"]) == pytest.approx(125 / 3)
     assert "**sfw_sac (2 seeds)**: mean over seeds" in (tmp_path / "table.md").read_text()
@@ -307,6 +308,10 @@ def test_a_rate_with_no_event_gets_the_exact_bound(report):
         assert summary["average_ci"][method]["timeout"] == pytest.approx([0.0, 100 * (1 - 0.025 ** (1 / 6))])
     # a rate with events keeps its bootstrap interval
     assert summary["average_ci"]["sfw"]["success"][1] < 100.0
+    # and every rate's interval stays within [0, 100] (the few-run widening can pass the ends)
+    for method, cis in summary["average_ci"].items():
+        for key in ("success", "collision", "timeout", "proxemics_intimate"):
+            assert 0.0 <= cis[key][0] <= cis[key][1] <= 100.0, (method, key)
 
 
 def test_the_same_episode_name_in_two_worlds_is_two_episodes(tmp_path):

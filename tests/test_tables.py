@@ -145,3 +145,36 @@ def test_bad_folders_get_one_line_and_nothing_is_overwritten(tmp_path, capsys):
     assert main([str(tmp_path / "nowhere"), "--out", str(tmp_path / "y")]) == 2
     assert "cannot read the evaluation's config" in capsys.readouterr().err
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+def test_a_one_checkpoint_folder_is_one_more_seed(tmp_path):
+    a = _folder(tmp_path, "a", [*DWA, *_policy("sfw_sac@0", (True, True, False, True)),
+                                *_policy("sfw_sac@1", (True, False, True, True))], ["p0.pt", "p1.pt"])
+    b = _folder(tmp_path, "b", [*DWA, *_policy("sfw_sac", (True,) * 4)], [])
+    settings = yaml.safe_load((b / ".hydra" / "config.yaml").read_text())
+    (b / ".hydra" / "config.yaml").write_text(yaml.safe_dump({**settings, "checkpoint": "p2.pt"}))
+    assert main([str(a), str(b), "--out", str(tmp_path / "m")]) == 0
+    summary = json.loads((tmp_path / "m" / "summary.json").read_text())
+    assert summary["methods"] == ["dwa", "sfw_sac@0", "sfw_sac@1", "sfw_sac@2"]
+    assert summary["checkpoints"] == ["p0.pt", "p1.pt", "p2.pt"] and "sfw_sac (3 seeds)" in summary["seeds"]
+    # alone, a one-checkpoint folder keeps its plain name
+    assert main([str(b), "--out", str(tmp_path / "b2")]) == 0
+    assert json.loads((tmp_path / "b2" / "summary.json").read_text())["methods"] == ["dwa", "sfw_sac"]
+
+
+def test_merges_that_would_mislead_are_refused(tmp_path, capsys):
+    a = _folder(tmp_path, "a", [*DWA, *_policy("sfw_sac@0", (True,) * 4), *_policy("sfw_sac@1", (True,) * 4)],
+                ["p0.pt", "p1.pt"])
+    twice = _folder(tmp_path, "twice", [*DWA, *_policy("sfw_sac@0", (True,) * 4), *_policy("sfw_sac@1", (True,) * 4)],
+                    ["p0.pt", "p3.pt"])
+    assert main([str(a), str(twice), "--out", str(tmp_path / "m")]) == 2
+    assert capsys.readouterr().err == (f"tables: {twice}: checkpoint p0.pt was evaluated in {a} too; a seed counted "
+                                       "twice would narrow the seeds' interval\n")
+    planner = _folder(tmp_path, "planner", DWA, [], planner={"compile": False})
+    assert main([str(a), str(planner), "--out", str(tmp_path / "m")]) == 2
+    assert capsys.readouterr().err.startswith(f"tables: {planner}: evaluated with another planner than {a}")
+    alone = _folder(tmp_path, "alone", [*_policy("sfw_sac@0", (True,) * 4), *_policy("sfw_sac@1", (True,) * 4)],
+                    ["p4.pt", "p5.pt"])
+    assert main([str(a), str(alone), "--out", str(tmp_path / "m")]) == 2
+    assert capsys.readouterr().err.startswith(f"tables: {alone}: shares no method with the folders before it")
+    assert not (tmp_path / "m").exists()

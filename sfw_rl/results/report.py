@@ -64,7 +64,9 @@ def seed_rows(averages: list[dict], table: list[dict], titles: list[str]) -> lis
         for k in titles:
             per_seed = [[t[k] for t in cells[r["method"]]] for r in rows]
             m, lo, hi = seed_episode_interval(per_seed)
-            exact = (_no_event_interval([v / 100.0 for seed in per_seed for v in seed], row["runs"], 100.0)
+            # the bound counts the episodes, not every run of every seed: runs cluster within an episode
+            # (one that always fails fails in every seed), and the row speaks of other episodes
+            exact = (_no_event_interval([v / 100.0 for seed in per_seed for v in seed], len(per_seed[0]), 100.0)
                      if k in OUTCOME_TITLES else None)
             if exact is not None:
                 lo, hi = exact
@@ -173,6 +175,8 @@ def write_tables(cfg: EvaluateConfig, rows: list[dict], out_dir: Path, elapsed: 
             exact = _no_event_interval([float(r[key]) for r in sel], len(sel), scale) if key in OUTCOME_KEYS else None
             if exact is not None:
                 lo, hi = exact
+            elif title.endswith(" %"):  # a rate: the (widened) resamples can pass what a rate can be
+                lo, hi = max(lo, 0.0), min(hi, 100.0)
             avg[title] = mean
             avg[f"{title} CI"] = (lo, hi)
         averages.append(avg)
