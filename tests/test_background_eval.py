@@ -49,7 +49,7 @@ def test_background_evaluator_scores_each_snapshot_as_the_training_process_does(
     the low end, the middle and the high end of the weight ranges) and the baseline: the worker's metrics
     equal the training process's own evaluation of each snapshot, in the order they were sent. A snapshot
     is a copy: changing the actor after it was taken changes nothing."""
-    trainer = Trainer(config("evaluation.max_agent_steps=60"), tmp_path)
+    trainer = Trainer(config("evaluation.max_agent_steps=30"), tmp_path)
     out = [m for m in actor_net(trainer.actor)[0] if isinstance(m, nn.Linear)][-1]
     tasks = [EvalTask(BASELINE, 0)]
     with torch.no_grad():

@@ -169,7 +169,9 @@ def test_learner_threads_hold_beside_multi_collectors(tmp_path, kind):
     with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
         cfg = OmegaConf.to_object(compose("train", overrides=[
             "+experiment=smoke", f"collector.kind={kind}", "collector.workers=1", "threads=1", "learner_threads=2",
-            "evaluation.baseline=false", "evaluation.every_frames=1000", "logger=none"]))
+            # the evaluations on one thread: two threads on cores the other tests keep busy spend ~100 s
+            # waiting for each other in the planner's elementwise ops (what this test checks is the learner)
+            "evaluation.baseline=false", "evaluation.every_frames=1000", "evaluation.threads=1", "logger=none"]))
     previous = torch.get_num_threads()
     try:
         trainer = Trainer(cfg, tmp_path / "run")
