@@ -37,9 +37,11 @@ class TrainingEvalConfig:
     # evaluate the untrained policy too (frame 0 of the learning curve): with ranges centred on good
     # weights it tells how much of the final score the starting point already had
     at_start: bool = True
-    # torch threads while it runs; 0 = the training process's own (learner_threads). The collector workers
-    # wait during an evaluation, so on a quiet machine it may use every core: 2 threads take ~25% less wall
-    # time on 2 cores, same metrics (docs/benchmark-log.md, 2026-12-18); on shared cores extra threads can stall
+    # torch threads while it runs; 0 = the training process's own (learner_threads). Same metrics whatever the
+    # count. The collector workers wait during an evaluation, so on a quiet 2-core machine 2 threads take
+    # ~11% less wall time (64 validation scenarios, compiled planner), but with one core busy elsewhere they
+    # take 2.4x longer (each elementwise op waits for the thread that lost its core): 1 unless the machine is
+    # known to be quiet (docs/benchmark-log.md, 2026-12-21 evening)
     threads: int = 0
     # run the periodic evaluations in a process of their own on a snapshot of the actor, so the learner never
     # waits for them (sfw_rl/runs/background_eval.py): same metrics, logged at the snapshot's frames a few

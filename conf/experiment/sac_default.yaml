@@ -18,5 +18,7 @@ agent:
   random_prob: 0.3
   random_decay_frames: 20000
 collector: {kind: multi_async, frames_per_batch: 256, total_frames: 80000}  # learner and collectors overlap
-evaluation: {every_frames: 20000, threads: 2}  # the workers wait during an evaluation: it gets both cores
+# evaluations on the training process's one thread: 2 threads are ~11% faster on a quiet machine and 2.4x
+# slower when another process holds a core (sfw_rl/config.py, TrainingEvalConfig.threads)
+evaluation: {every_frames: 20000}
 checkpoint_every_frames: 10000
