@@ -285,7 +285,7 @@ def test_generator_names_the_limit_a_small_world_cannot_meet():
 
 def test_config_group_files():
     files = {p.stem: yaml.safe_load(p.read_text()) for p in CONF.glob("*.yaml")}
-    assert set(files) >= {"train", "paper", "default", "validation", "fresh"}
+    assert set(files) >= {"train", "paper", "default", "validation", "fresh", "selection"}
     for name, data in files.items():  # a file that extends another of the group (as Hydra composes it)
         if "defaults" in data:
             (parent,) = data.pop("defaults")
@@ -296,6 +296,8 @@ def test_config_group_files():
     assert typed["validation"] == replace(ScenarioConfig(), num_scenarios=64, seed=1, include_world_scenarios=False)
     # the reporting set: neither the training seed (0) nor the one that picks best.pt (1)
     assert typed["fresh"] == replace(ScenarioConfig(), num_scenarios=256, seed=2, include_world_scenarios=False)
+    # the set that chooses between finished trainings: a fourth seed, apart from all three
+    assert typed["selection"] == replace(ScenarioConfig(), num_scenarios=256, seed=3, include_world_scenarios=False)
     groups = resolve_scenarios(typed["paper"])
     assert [(w.name, len(s)) for w, s in groups] == [("paper_train", 6), ("paper_test", 6)]
     (world, default), = resolve_scenarios(typed["default"])
