@@ -36,3 +36,28 @@ def test_the_readme_quotes_the_five_seed_reports():
         m, lo, hi = summary["paired"]["seeds"]["sfw_sac (5 seeds)"]["success"]
         assert f"{mean:.1f}" == success and f"{m:+.1f} [{lo:+.1f}, {hi:+.1f}]" == paired, name
         assert paired in readme
+
+
+SELECTION = ROOT / "results" / "2026-12-22_selection"
+
+
+def test_the_shipped_policy_is_the_seed_the_selection_set_chose(tmp_path, capsys):
+    # the selection report rebuilds from its runs, and the shipped best.pt is, byte for byte, the seed the
+    # stated rule picks from it: the highest success %, a tie to the lower intimate %, then the lower seed
+    assert main([str(SELECTION), "--out", str(tmp_path / "selection")]) == 0
+    capsys.readouterr()
+    assert (tmp_path / "selection" / "table.md").read_text() == (SELECTION / "table.md").read_text()
+    summary = json.loads((SELECTION / "summary.json").read_text())
+    seeds = {f"sfw_sac@{i}": int(Path(p).stem.removeprefix("seed")) for i, p in enumerate(summary["checkpoints"])}
+    assert sorted(seeds.values()) == [0, 1, 2, 3, 4]
+    avg = summary["average"]
+    chosen = min(seeds, key=lambda m: (-avg[m]["success"], avg[m]["proxemics_intimate"], seeds[m]))
+    shipped = (ROOT / "models" / "sfw_sac_default" / "best.pt").read_bytes()
+    assert shipped == (ROOT / summary["checkpoints"][int(chosen.partition("@")[2])]).read_bytes()
+    assert seeds[chosen] == 3 and f"{avg[chosen]['success']:.1f}" == "85.9"
+    readme = (ROOT / "README.md").read_text()
+    m, lo, hi = summary["paired"]["seeds"]["sfw_sac (5 seeds)"]["success"]
+    base = " | ".join(f"{avg[k]['success']:.1f}" for k in ("dwa", "static_best", "stall_rule"))
+    mean, mlo, mhi = summary["seeds"]["sfw_sac (5 seeds)"]["success"]
+    assert (f"| selection (256 x 1; 2026-12-22) | {base} | {mean:.1f} [{mlo:.1f}, {mhi:.1f}] | "
+            f"{m:+.1f} [{lo:+.1f}, {hi:+.1f}] |") in readme

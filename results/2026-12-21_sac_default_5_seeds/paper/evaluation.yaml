@@ -253,7 +253,7 @@ methods:
 - sfw_sac
 checkpoint: null
 checkpoints:
-- models/sfw_sac_default/best.pt
+- models/sac_default_seeds/seed1.pt
 - models/sac_default_seeds/seed3.pt
 - models/sac_default_seeds/seed4.pt
 - models/sac_default_seeds/seed0.pt
