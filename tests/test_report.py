@@ -300,6 +300,26 @@ def test_several_policies_get_a_row_over_seeds(tmp_path):
     assert "**sfw_sac (2 seeds)**: mean over seeds" in (tmp_path / "table.md").read_text()
 
 
+def test_a_seed_with_no_defined_cell_is_left_out_of_that_column_and_the_table_says_so():
+    from sfw_rl.results.report import _seed_cell, seed_rows
+    from sfw_rl.results.stats import seed_episode_interval
+
+    # three seeds on two episodes; seed 2 never succeeded, so its path length (success runs only) is undefined
+    nan = math.nan
+    cells = {"sfw_sac@0": [(100.0, 8.0), (50.0, 6.0)], "sfw_sac@1": [(50.0, 7.0), (100.0, 5.0)],
+             "sfw_sac@2": [(0.0, nan), (0.0, nan)]}
+    table = [{"episode": e, "method": m, "Success %": v[0], "PL [m]": v[1]}
+             for m, vs in cells.items() for e, v in zip(("e1", "e2"), vs, strict=True)]
+    averages = [{"method": m, "runs": 4} for m in cells]
+    (row,) = seed_rows(averages, table, ["Success %", "PL [m]"])
+    assert row["method"] == "sfw_sac (3 seeds)" and row["seeds"] == 3
+    assert (row["Success % seeds"], row["PL [m] seeds"]) == (3, 2)
+    assert row["PL [m]"] == pytest.approx(6.5)  # the two seeds with a path: (8 + 6) / 2 and (7 + 5) / 2
+    assert (row["PL [m]"], *row["PL [m] CI"]) == pytest.approx(seed_episode_interval([[8.0, 6.0], [7.0, 5.0]]))
+    assert _seed_cell(row, "PL [m]").endswith(" (2 of 3 seeds)")
+    assert "seeds)" not in _seed_cell(row, "Success %")
+
+
 def test_a_rate_with_no_event_gets_the_exact_bound(report):
     _, summary, _ = report
     # no run of RUNS times out: 0 of 6 runs per method, upper bound 1 - 0.025^(1/6) = 45.9%

@@ -47,7 +47,9 @@ ORACLE_NOTE = ("", "oracle_static is an upper bound, not a method: each episode 
 def seed_rows(averages: list[dict], table: list[dict], titles: list[str]) -> list[dict]:
     """One row per method evaluated with several policies (``sfw_sac@0``, ``sfw_sac@1``, ...): the mean over
     seeds of each seed's average row, with the 95% interval over seeds and episodes
-    (:func:`seed_episode_interval`, from each seed's per-episode cells in ``table``)."""
+    (:func:`seed_episode_interval`, from each seed's per-episode cells in ``table``). A seed with no defined
+    cell in a column (e.g. no successful run, for a success-only metric) is left out of that column; the
+    row keeps how many seeds each column averages (``"<title> seeds"``) so the table can say so."""
     by_base: dict[str, list[dict]] = {}
     for a in averages:
         base, at, k = a["method"].partition("@")
@@ -60,9 +62,11 @@ def seed_rows(averages: list[dict], table: list[dict], titles: list[str]) -> lis
     for base, rows in by_base.items():
         if len(rows) < 2:
             continue
-        row = {"episode": "average", "method": f"{base} ({len(rows)} seeds)", "runs": sum(r["runs"] for r in rows)}
+        row = {"episode": "average", "method": f"{base} ({len(rows)} seeds)", "runs": sum(r["runs"] for r in rows),
+               "seeds": len(rows)}
         for k in titles:
             per_seed = [[t[k] for t in cells[r["method"]]] for r in rows]
+            row[f"{k} seeds"] = sum(any(not math.isnan(v) for v in seed) for seed in per_seed)
             m, lo, hi = seed_episode_interval(per_seed)
             # the bound counts the episodes, not every run of every seed: runs cluster within an episode
             # (one that always fails fails in every seed), and the row speaks of other episodes
@@ -84,6 +88,13 @@ def _no_event_interval(rates: list[float], runs: int, scale: float) -> tuple[flo
         return None
     bound = scale * no_event_bound(runs)
     return (0.0, bound) if rates[0] == 0.0 else (scale - bound, scale)
+
+
+def _seed_cell(row: dict, k: str) -> str:
+    """A seed row's cell: mean [interval], and how many seeds it averages when fewer than the row names."""
+    cell = f"{_fmt(row[k])} [{_fmt(row[k + ' CI'][0])}, {_fmt(row[k + ' CI'][1])}]"
+    n = row[f"{k} seeds"]
+    return cell if n == row["seeds"] else f"{cell} ({n} of {row['seeds']} seeds)"
 
 
 def _fmt(x: float, digits: int = 2) -> str:
@@ -206,8 +217,7 @@ def write_tables(cfg: EvaluateConfig, rows: list[dict], out_dir: Path, elapsed: 
         md += ["", f"**{a['method']}**: mean over seeds of each seed's average, with a 95% interval over seeds "
                "and episodes (Student-t, variance = var(seed means) / seeds + var(episode means) / episodes).", "",
                "| Method | " + " | ".join(titles) + " |", "|---|" + "---|" * len(titles),
-               f"| {a['method']} | " + " | ".join(
-                   f"{_fmt(a[k])} [{_fmt(a[k + ' CI'][0])}, {_fmt(a[k + ' CI'][1])}]" for k in titles) + " |"]
+               f"| {a['method']} | " + " | ".join(_seed_cell(a, k) for k in titles) + " |"]
     paired = _paired_section(cfg, rows, md)
     (out_dir / "table.md").write_text("\n".join(md) + "\n")
     # keyed by metric name (the display titles are only for people: "columns" maps one to the other)
