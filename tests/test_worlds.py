@@ -325,6 +325,29 @@ def test_show_writes_a_png(tmp_path):
     assert (tmp_path / "all.png").stat().st_size > 0
 
 
+def test_list_reads_world_files_and_folders_given_to_it(tmp_path, capsys):
+    import shutil
+
+    from sfw_rl.sim.world import WORLDS_DIR
+
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    shutil.copy(WORLDS_DIR / "default.yaml", mine / "lab.yaml")
+    (tmp_path / "broken.yaml").write_text("walls: 3\n")
+    assert main(["list", str(mine)]) == 0
+    listing = capsys.readouterr().out
+    assert "crossing" in listing and "paper_train" not in listing  # only the folder given
+    assert main(["list", str(mine / "lab.yaml"), str(tmp_path / "broken.yaml")]) == 1  # a bad file: status 1
+    out = capsys.readouterr().out.splitlines()
+    assert any(line.startswith("broken: invalid: ") for line in out) and "crossing" in "\n".join(out)
+    assert main(["list", str(tmp_path / "nowhere")]) == 2
+    assert capsys.readouterr().err == f"error: {tmp_path / 'nowhere'}: no such world file or folder\n"
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert main(["list", str(empty)]) == 2
+    assert capsys.readouterr().err == f"error: {empty}: no world files (*.yaml) in this folder\n"
+
+
 def test_list_and_errors(capsys):
     assert main(["list"]) == 0
     listing = capsys.readouterr().out

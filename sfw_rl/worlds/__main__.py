@@ -1,6 +1,7 @@
 """Command line for worlds: ``python -m sfw_rl.worlds list | show | show-all | sample | import-map | export-map``.
 
-    list                                   every world in worlds/ and its scenarios, with descriptions
+    list [PATH ...]                        the worlds in worlds/ (or in the given files and folders) and their
+                                           scenarios, with descriptions
     show WORLD [SCENARIO] [--out FILE]     PNG of one scenario, or of all the world's scenarios in a grid
     show-all [--out-dir DIR]               PNGs of the paper's 12 test episodes and of both paper worlds
     sample [--n N] [--seed S] [--out FILE] PNG of N generated training scenarios (scenario=train, the default)
@@ -31,9 +32,26 @@ DEFAULT_OUT_DIR = Path("outputs/worlds")
 TRAIN_CONFIG = Path(__file__).resolve().parents[2] / "conf" / "scenario" / "train.yaml"
 
 
-def _list() -> int:
+def _world_files(paths: list[Path]) -> list[Path]:
+    """The world files that ``list`` reads: each folder's ``*.yaml`` files (sorted) and each file as given;
+    worlds/ when none is given. A path that does not exist is a WorldError naming it."""
+    files: list[Path] = []
+    for path in paths or [WORLDS_DIR]:
+        if path.is_dir():
+            found = sorted(path.glob("*.yaml"))
+            if not found:
+                raise WorldError(f"{path}: no world files (*.yaml) in this folder")
+            files += found
+        elif path.is_file():
+            files.append(path)
+        else:
+            raise WorldError(f"{path}: no such world file or folder")
+    return files
+
+
+def _list(paths: list[Path]) -> int:
     status = 0
-    for path in sorted(WORLDS_DIR.glob("*.yaml")):
+    for path in _world_files(paths):
         try:
             world = load_world(path)
         except WorldError as e:
@@ -82,7 +100,9 @@ def _sample(n: int, seed: int, out: Path) -> int:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m sfw_rl.worlds", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
-    sub.add_parser("list", help="list worlds and their scenarios")
+    lst = sub.add_parser("list", help="list worlds and their scenarios")
+    lst.add_argument("paths", nargs="*", type=Path, metavar="PATH",
+                     help="world files or folders of them (default: worlds/)")
     show = sub.add_parser("show", help="render a world's scenario (or all of them) to a PNG")
     show.add_argument("world", help="world name (worlds/<name>.yaml) or path to a world file")
     show.add_argument("scenario", nargs="?", help="scenario name; all scenarios when left out")
@@ -132,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
             print(*export_map(world, args.out, args.resolution), sep="\n")
             return 0
         if args.command == "list":
-            return _list()
+            return _list(args.paths)
         if args.command == "show":
             return _show(args.world, args.scenario, args.out, args.dpi)
         if args.command == "sample":
