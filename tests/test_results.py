@@ -61,3 +61,23 @@ def test_the_shipped_policy_is_the_seed_the_selection_set_chose(tmp_path, capsys
     mean, mlo, mhi = summary["seeds"]["sfw_sac (5 seeds)"]["success"]
     assert (f"| selection (256 x 1; 2026-12-22) | {base} | {mean:.1f} [{mlo:.1f}, {mhi:.1f}] | "
             f"{m:+.1f} [{lo:+.1f}, {hi:+.1f}] |") in readme
+
+
+def test_the_readme_pools_fresh_and_selection_as_their_runs_give():
+    # the post-hoc pooled paired difference over both training-world sets (512 scenarios, 5 seeds)
+    import csv
+
+    from sfw_rl.results.stats import seed_episode_interval
+
+    readme = (ROOT / "README.md").read_text()
+    runs = {}
+    for path in (FIVE_SEEDS / "fresh" / "runs.csv", SELECTION / "runs.csv"):
+        for r in csv.DictReader(open(path)):
+            runs[(path.parent.name, r["episode"], r["method"])] = 100.0 * (r["success"] == "True")
+    for ref, quoted in [("static_best", "+5.2 [+1.2, +9.2] over static_best"),
+                        ("stall_rule", "+0.5 [-3.5, +4.5] over stall_rule")]:
+        episodes = sorted((s, e) for (s, e, m) in runs if m == ref)
+        cells = [[runs[(s, e, f"sfw_sac@{k}")] - runs[(s, e, ref)] for s, e in episodes] for k in range(5)]
+        assert len(episodes) == 512
+        m, lo, hi = seed_episode_interval(cells)
+        assert f"{m:+.1f} [{lo:+.1f}, {hi:+.1f}] over {ref}" == quoted and quoted in readme
