@@ -64,20 +64,18 @@ def test_the_shipped_policy_is_the_seed_the_selection_set_chose(tmp_path, capsys
 
 
 def test_the_readme_pools_fresh_and_selection_as_their_runs_give():
-    # the post-hoc pooled paired difference over both training-world sets (512 scenarios, 5 seeds)
+    # the post-hoc pooled paired difference over both training-world sets (512 scenarios, 5 seeds), made by
+    # the report's own paired machinery over the two sets' runs together (their scenario names differ)
     import csv
 
-    from sfw_rl.results.stats import seed_episode_interval
+    from sfw_rl.results.paired import episode_differences, seed_differences
 
     readme = (ROOT / "README.md").read_text()
-    runs = {}
-    for path in (FIVE_SEEDS / "fresh" / "runs.csv", SELECTION / "runs.csv"):
-        for r in csv.DictReader(open(path)):
-            runs[(path.parent.name, r["episode"], r["method"])] = 100.0 * (r["success"] == "True")
+    rows = [{**r, "success": float(r["success"] == "True")}
+            for path in (FIVE_SEEDS / "fresh" / "runs.csv", SELECTION / "runs.csv") for r in csv.DictReader(open(path))]
     for ref, quoted in [("static_best", "+5.2 [+1.2, +9.2] over static_best"),
                         ("stall_rule", "+0.5 [-3.5, +4.5] over stall_rule")]:
-        episodes = sorted((s, e) for (s, e, m) in runs if m == ref)
-        cells = [[runs[(s, e, f"sfw_sac@{k}")] - runs[(s, e, ref)] for s, e in episodes] for k in range(5)]
-        assert len(episodes) == 512
-        m, lo, hi = seed_episode_interval(cells)
+        diffs = episode_differences(rows, ref, [("success", 100.0)])
+        assert {len(diffs[f"sfw_sac@{k}"]["success"]) for k in range(5)} == {512}
+        m, lo, hi = seed_differences(diffs, ["success"])["sfw_sac (5 seeds)"]["success"]
         assert f"{m:+.1f} [{lo:+.1f}, {hi:+.1f}] over {ref}" == quoted and quoted in readme

@@ -90,11 +90,15 @@ def _no_event_interval(rates: list[float], runs: int, scale: float) -> tuple[flo
     return (0.0, bound) if rates[0] == 0.0 else (scale - bound, scale)
 
 
+def _ci_cell(row: dict, k: str) -> str:
+    """An average row's cell: mean [interval]."""
+    return f"{_fmt(row[k])} [{_fmt(row[k + ' CI'][0])}, {_fmt(row[k + ' CI'][1])}]"
+
+
 def _seed_cell(row: dict, k: str) -> str:
     """A seed row's cell: mean [interval], and how many seeds it averages when fewer than the row names."""
-    cell = f"{_fmt(row[k])} [{_fmt(row[k + ' CI'][0])}, {_fmt(row[k + ' CI'][1])}]"
     n = row[f"{k} seeds"]
-    return cell if n == row["seeds"] else f"{cell} ({n} of {row['seeds']} seeds)"
+    return _ci_cell(row, k) if n == row["seeds"] else f"{_ci_cell(row, k)} ({n} of {row['seeds']} seeds)"
 
 
 def _fmt(x: float, digits: int = 2) -> str:
@@ -211,8 +215,7 @@ def write_tables(cfg: EvaluateConfig, rows: list[dict], out_dir: Path, elapsed: 
     for t in table:
         md.append(f"| {t['episode']} | {t['method']} | " + " | ".join(_fmt(t[k]) for k in titles) + " |")
     for a in averages:
-        md.append(f"| **average** | **{a['method']}** | " + " | ".join(
-            f"{_fmt(a[k])} [{_fmt(a[k + ' CI'][0])}, {_fmt(a[k + ' CI'][1])}]" for k in titles) + " |")
+        md.append(f"| **average** | **{a['method']}** | " + " | ".join(_ci_cell(a, k) for k in titles) + " |")
     for a in seeds:
         md += ["", f"**{a['method']}**: mean over seeds of each seed's average, with a 95% interval over seeds "
                "and episodes (Student-t, variance = var(seed means) / seeds + var(episode means) / episodes).", "",
