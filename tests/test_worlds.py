@@ -16,7 +16,7 @@ from sfw_rl.sim.geometry import crosses_segments
 from sfw_rl.sim.maps import build_world_tensors
 from sfw_rl.sim.path import GridPlanner
 from sfw_rl.sim.simulator import Simulator
-from sfw_rl.sim.world import Randomisation, load_world
+from sfw_rl.sim.world import PedestrianSpec, Randomisation, load_world
 from sfw_rl.worlds import (
     PAPER_EPISODES,
     GeneratorConfig,
@@ -278,6 +278,44 @@ def test_generator_names_the_limit_a_small_world_cannot_meet():
                                          r"scenario\.generator\.min_path_length=4; lower it, or widen"):
         ScenarioGenerator(room, GeneratorConfig(holdout=[]))
     assert len(ScenarioGenerator(room, GeneratorConfig(holdout=[], min_path_length=1.0)).sample(2, 0)) == 2
+
+
+def _corridor_between_blocks():
+    """An L-shaped 2.2 m corridor whose walls are three solid boxes, far from the origin: the boxes' insides
+    are larger than the corridor, so a roadmap that took them for free space would live in them."""
+    from sfw_rl.sim.world import parse_world
+
+    return parse_world({
+        "name": "blocks", "bounds": [100, 200, 120, 215],
+        "walls": [{"points": [[100, 200], [120, 200], [120, 215], [100, 215]], "closed": True}],
+        "obstacles": [{"box": {"center": [103.0, 208.6], "size": [6.0, 12.8]}},
+                      {"box": {"center": [109.0, 210.5], "size": [6.0, 9.0]}},
+                      {"box": {"center": [114.9, 208.6], "size": [5.8, 12.8]}}],
+        "scenarios": {"corner": {"robot": {"start": [101.2, 201.1, 0.0], "goal": [118.9, 213.5]}}}}, "blocks.yaml")
+
+
+def test_a_solid_box_is_no_free_space_for_the_generator_or_the_validity_check():
+    """A box is solid inside (like a circle): no roadmap node lies in one, the generator draws its scenarios
+    in the corridor around the boxes, and validate_scenario refuses a start or a walker inside a box however
+    far that point is from the box's edges."""
+    world = _corridor_between_blocks()
+    gen = ScenarioGenerator(world, GeneratorConfig(holdout=[]))
+    nodes = gen.roadmap.nodes
+    assert len(nodes) > 100 and not world.inside_solid(nodes).any()
+    assert (nodes[:, 1] < 202.2).any() and (nodes[:, 0] > 117.8).any()  # both legs of the L
+    scenarios = gen.sample(8, seed=0)
+    planner = GridPlanner(build_world_tensors(world), robot_radius=ROBOT_RADIUS)
+    for sc in scenarios:
+        assert not validate_scenario(world, sc, planner, ROBOT_RADIUS, 0.35)
+        assert not world.inside_solid(np.asarray([sc.start[:2], sc.goal])).any()
+    inside = (103.0, 208.6)  # 2.9 m from the nearest edge of its box
+    assert world.clearance(np.asarray(inside)) > 2.0
+    sc = scenarios[0]
+    bad_start = replace(sc, start=(*inside, 0.0))
+    assert any("robot start" in e for e in validate_scenario(world, bad_start, planner, ROBOT_RADIUS, 0.35))
+    walker = PedestrianSpec(start=(102.5, 208.0), waypoints=((103.5, 212.0),), cyclic=False)  # all in the box
+    errors = validate_scenario(world, replace(sc, pedestrians=(walker,)), planner, ROBOT_RADIUS, 0.35)
+    assert errors == ["pedestrian 0: route leaves the free space (clearance < 0.35 m)"]
 
 
 # ------------------------------------------------------------------------------ config group

@@ -39,7 +39,6 @@ from sfw_rl.sim.world import (
     Randomisation,
     Scenario,
     World,
-    inside_circles,
     load_world,
 )
 
@@ -125,11 +124,13 @@ def _leg_samples(points: np.ndarray) -> np.ndarray:
 
 def legs_clear(world: World, points: np.ndarray, min_clear: float) -> bool:
     """Whether the straight legs between consecutive ``points`` [N,2] keep ``min_clear`` from every wall
-    and obstacle and stay inside the map (checked every few centimetres, so no wall can slip between)."""
+    and obstacle, stay out of solid obstacles (circles and boxes: deep inside a large box the distance to
+    its edges is large too) and stay inside the map (checked every few centimetres, so no wall can slip
+    between)."""
     samples = _leg_samples(points)
     return bool(
         world.inside_bounds(samples).all()
-        and not inside_circles(samples, world.circles).any()
+        and not world.inside_solid(samples).any()
         and (world.clearance(samples) >= min_clear).all()
     )
 
@@ -243,7 +244,7 @@ def validate_scenario(world: World, scenario: Scenario, planner: GridPlanner,
     errors: list[str] = []
     start, goal = np.asarray(scenario.start[:2]), np.asarray(scenario.goal)
     for what, xy in (("start", start), ("goal", goal)):
-        free = world.inside_bounds(xy) and not inside_circles(xy, world.circles)
+        free = world.inside_bounds(xy) and not world.inside_solid(xy)
         if not free or world.clearance(xy) <= robot_radius:
             errors.append(f"robot {what} {tuple(np.round(xy, 2))} is not in free space")
     try:
@@ -305,7 +306,8 @@ class _Roadmap:
 
 
 def _build_roadmap(world: World, spacing: float, clearance: float) -> _Roadmap:
-    """Nodes and straight edges that keep ``clearance`` from walls; the largest connected part.
+    """Nodes and straight edges that keep ``clearance`` from walls, outside solid obstacles; the largest
+    connected part (inside a large box, which is not free space, would otherwise be the largest).
 
     One all-pairs table (Floyd-Warshall, once per world) preselects goals whose path length is in range
     before the costlier A* confirms the pair, and gives walking routes for people beyond the robot's goal or
@@ -314,7 +316,7 @@ def _build_roadmap(world: World, spacing: float, clearance: float) -> _Roadmap:
     x0, y0, x1, y1 = world.bounds
     gx, gy = np.meshgrid(np.arange(x0 + spacing / 2, x1, spacing), np.arange(y0 + spacing / 2, y1, spacing))
     grid = np.stack((gx, gy), -1)
-    ok = (world.clearance(grid) >= clearance) & ~inside_circles(grid, world.circles)
+    ok = (world.clearance(grid) >= clearance) & ~world.inside_solid(grid)
     ok &= world.inside_bounds(grid)
     index = -np.ones(ok.shape, dtype=np.int64)
     index[ok] = np.arange(int(ok.sum()))
@@ -333,7 +335,7 @@ def _build_roadmap(world: World, spacing: float, clearance: float) -> _Roadmap:
         t = np.linspace(0.0, 1.0, int(math.ceil(spacing * math.sqrt(2) / _SAMPLE_STEP)) + 1)[None, :, None]
         samples = nodes[a][:, None] + t * (nodes[b] - nodes[a])[:, None]
         clear = (world.clearance(samples) >= clearance).all(1)
-        clear &= ~inside_circles(samples, world.circles).any(1)
+        clear &= ~world.inside_solid(samples).any(1)
         a, b = a[clear], b[clear]
         length = float(np.hypot(dr, dc) * spacing)
         neighbours[a, slot], weights[a, slot] = b, length
