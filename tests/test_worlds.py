@@ -280,6 +280,27 @@ def test_generator_names_the_limit_a_small_world_cannot_meet():
     assert len(ScenarioGenerator(room, GeneratorConfig(holdout=[], min_path_length=1.0)).sample(2, 0)) == 2
 
 
+def test_a_roadmap_too_large_to_build_is_refused_and_a_large_one_announced(monkeypatch):
+    """Floyd-Warshall over the roadmap is O(n^3) in time and n^2 in memory: a 60 x 60 m open floor at the
+    default spacing (~14,000 nodes, about an hour) is refused before any of it is computed, naming the
+    setting that helps; past the warning count the generator says what the table costs."""
+    import sfw_rl.worlds.generator as generator
+    from sfw_rl.sim.world import parse_world
+
+    def floor(side: float):
+        return parse_world({"name": "floor", "bounds": [0, 0, side, side],
+                            "walls": [{"points": [[0, 0], [side, 0], [side, side], [0, side]], "closed": True}],
+                            "scenarios": {"a": {"robot": {"start": [1.0, 1.0, 0.0], "goal": [5.0, 5.0]}}}},
+                           "floor.yaml")
+
+    with pytest.raises(ValueError, match=r"^floor: the scenario generator's roadmap would have 13,924 nodes: .*"
+                                         r"scenario\.generator\.node_spacing=1 \(now 0\.5 m\) quarters the nodes"):
+        ScenarioGenerator(floor(60.0), GeneratorConfig(holdout=[]))
+    monkeypatch.setattr(generator, "_ROADMAP_WARN_NODES", 100)
+    with pytest.warns(RuntimeWarning, match=r"^floor: the scenario generator's roadmap has 196 nodes"):
+        ScenarioGenerator(floor(8.0), GeneratorConfig(holdout=[]))
+
+
 def _corridor_between_blocks():
     """An L-shaped 2.2 m corridor whose walls are three solid boxes, far from the origin: the boxes' insides
     are larger than the corridor, so a roadmap that took them for free space would live in them."""

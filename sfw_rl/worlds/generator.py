@@ -21,6 +21,7 @@ from __future__ import annotations
 import functools
 import math
 import multiprocessing as mp
+import warnings
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
@@ -58,6 +59,11 @@ _GROUP_SPACING = 0.7  # centre distance of two people walking or standing side b
 # only at a desired speed of at least about (1.0 - h) m/s: the jambs push back harder than a slow walker's
 # goal force pulls (measured: a 1.4 m door needs 0.3 m/s, 1.5 m 0.25, 1.6 m 0.2, 1.8 m 0.1).
 _STALL_SPEED_AT = 1.0
+# The roadmap's all-pairs route table is n x n float64 and Floyd-Warshall takes O(n^3): ~45 s at 2,900 nodes
+# (a 32 x 24 m open hall at the default 0.5 m spacing) on the 2-core development machine, ~1 h and 2 GB at
+# 12,000. Past the first count the generator says what it costs; past the second it refuses.
+_ROADMAP_WARN_NODES = 3000
+_ROADMAP_MAX_NODES = 12000
 _STALL_IGNORE_ENDS = 0.8  # metres at either end of a route where walls do not oppose the walk
 
 
@@ -318,10 +324,20 @@ def _build_roadmap(world: World, spacing: float, clearance: float) -> _Roadmap:
     grid = np.stack((gx, gy), -1)
     ok = (world.clearance(grid) >= clearance) & ~world.inside_solid(grid)
     ok &= world.inside_bounds(grid)
+    n = int(ok.sum())
+    if n > _ROADMAP_WARN_NODES:
+        table = f"{n:,} nodes: its all-pairs route table takes {n * n * 8 / 2**30:.1f} GB and O(n^3) time"
+        fewer = (f"scenario.generator.node_spacing={2 * spacing:g} (now {spacing:g} m) quarters the nodes, "
+                 "which makes the table 16x smaller and 64x faster")
+        if n > _ROADMAP_MAX_NODES:
+            raise ValueError(f"{world.name}: the scenario generator's roadmap would have {table} (about an hour); "
+                             f"{fewer}")
+        warnings.warn(f"{world.name}: the scenario generator's roadmap has {table} (minutes, once per "
+                      f"world and process; a generated set is then kept on disk); {fewer}", RuntimeWarning,
+                      stacklevel=4)
     index = -np.ones(ok.shape, dtype=np.int64)
-    index[ok] = np.arange(int(ok.sum()))
+    index[ok] = np.arange(n)
     nodes = grid[ok]
-    n = len(nodes)
     neighbours = -np.ones((n, 8), dtype=np.int64)
     weights = np.full((n, 8), np.inf)
     rows, cols = np.nonzero(ok)
