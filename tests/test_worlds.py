@@ -155,6 +155,21 @@ def test_people_follow_their_routes_without_crossing_walls(worlds, world_name):
     _check_routes_followed(sim, scenarios, pos, crossed)
 
 
+@pytest.mark.parametrize("world_name", ["rooms", "hall", "lcorridor"])
+def test_the_reporting_layouts_hold_valid_scenarios_and_generate_more(world_name):
+    """The three layouts nothing is trained or chosen on (README "Results"): their hand-made scenario is
+    valid and its people follow their routes, and the generator draws valid scenarios in them."""
+    world = load_world(world_name)
+    planner = GridPlanner(build_world_tensors(world), ROBOT_RADIUS)
+    for name, sc in world.scenarios.items():
+        assert validate_scenario(world, sc, planner) == [], name
+    scenarios = list(world.scenarios.values())
+    sim, pos, crossed = _rollout(world, scenarios, 30.0)
+    _check_routes_followed(sim, scenarios, pos, crossed)
+    drawn = ScenarioGenerator(world, GeneratorConfig(holdout=[])).sample(4, seed=1)
+    assert all(validate_scenario(world, sc, planner, ROBOT_RADIUS, 0.35) == [] for sc in drawn)
+
+
 @pytest.mark.parametrize("world_name", WORLDS)
 def test_people_meet_the_robot_where_the_episode_says(worlds, world_name):
     """Without randomisation, someone comes within 1 m of a robot driving its global path at 0.45 m/s
