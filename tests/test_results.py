@@ -79,3 +79,34 @@ def test_the_readme_pools_fresh_and_selection_as_their_runs_give():
         assert {len(diffs[f"sfw_sac@{k}"]["success"]) for k in range(5)} == {512}
         m, lo, hi = seed_differences(diffs, ["success"])["sfw_sac (5 seeds)"]["success"]
         assert f"{m:+.1f} [{lo:+.1f}, {hi:+.1f}] over {ref}" == quoted and quoted in readme
+
+
+LAYOUTS = ROOT / "results" / "2026-12-22_layouts"
+
+
+@pytest.mark.parametrize("name", ["rooms", "hall", "lcorridor", "lcorridor_give_way"])
+def test_the_layout_reports_rebuild_and_the_readme_quotes_them(tmp_path, name, capsys):
+    # each layout's report rebuilds from its runs; the README's row is its numbers, with the difference to
+    # stall_rule made by re-tabulating the same runs against it (lcorridor_give_way: planner.give_way=true)
+    folder = LAYOUTS / name
+    assert main([str(folder), "--out", str(tmp_path / "static")]) == 0
+    assert main([str(folder), "--out", str(tmp_path / "stall"), "--compare-to", "stall_rule"]) == 0
+    capsys.readouterr()
+    assert (tmp_path / "static" / "table.md").read_text() == (folder / "table.md").read_text()
+    settings = yaml.safe_load((folder / "evaluation.yaml").read_text())
+    world, _, give_way = name.partition("_")
+    assert settings["scenario"]["world"] == world and settings["scenario"]["num_scenarios"] == 128
+    assert settings["planner"]["give_way"] is bool(give_way)
+    assert len(settings["checkpoints"]) == 5 and all((ROOT / p).is_file() for p in settings["checkpoints"])
+    summary = json.loads((folder / "summary.json").read_text())
+    stall = json.loads((tmp_path / "stall" / "summary.json").read_text())
+
+    def ci(values: list[float], sign: str = "") -> str:
+        m, lo, hi = values
+        return f"{m:{sign}.1f} [{lo:{sign}.1f}, {hi:{sign}.1f}]"
+
+    base = " | ".join(f"{summary['average'][k]['success']:.1f}" for k in ("dwa", "static_best", "stall_rule"))
+    row = (f"| {name.replace('_give_way', ', planner.give_way=true')} | {base} | {ci(summary['seeds']['sfw_sac (5 seeds)']['success'])} | "
+           f"{ci(summary['paired']['seeds']['sfw_sac (5 seeds)']['success'], '+')} | "
+           f"{ci(stall['paired']['seeds']['sfw_sac (5 seeds)']['success'], '+')} |")
+    assert row in (ROOT / "README.md").read_text()
