@@ -80,3 +80,28 @@ def test_bad_settings_fail_with_one_line(world, override, message):
     with pytest.raises(ValueError, match=f"^{message}") as err:
         CrowdGenerator(world, CrowdConfig(**override)).sample(1)
     assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("pattern", ["circle", "square"])
+def test_the_family_centres_on_the_middle_of_any_world(world, pattern):
+    """The same draw in the crowd floor moved to x 100-116, y 40-56 is the crowd world's draw moved with it
+    (to the rounding of the people's 3-decimal coordinates), so an open layout of a user's anywhere hosts it."""
+    import yaml
+
+    from sfw_rl.sim.world import parse_world
+
+    shift = np.array([108.0, 48.0])
+    data = yaml.safe_load((Path(world.path)).read_text())
+    data["bounds"] = [b + shift[i % 2] for i, b in enumerate(data["bounds"])]
+    data["walls"] = [{**w, "points": [[x + shift[0], y + shift[1]] for x, y in w["points"]]} for w in data["walls"]]
+    data["scenarios"] = {"any": {"robot": {"start": [108.0, 44.0, 1.571], "goal": [108.0, 52.0]}}}
+    moved = parse_world(data, "moved.yaml")
+    cfg = CrowdConfig(pattern=pattern, people=6)
+    for a, b in zip(CrowdGenerator(world, cfg).sample(4, seed=3), CrowdGenerator(moved, cfg).sample(4, seed=3),
+                    strict=True):
+        assert np.allclose(np.asarray(b.start[:2]) - shift, a.start[:2]) and b.start[2] == a.start[2]
+        assert np.allclose(np.asarray(b.goal) - shift, a.goal)
+        assert len(a.pedestrians) == len(b.pedestrians) == 6
+        for pa, pb in zip(a.pedestrians, b.pedestrians, strict=True):
+            assert np.allclose(np.asarray(pb.start) - shift, pa.start, atol=1e-3)
+            assert np.allclose(np.asarray(pb.waypoints) - shift, pa.waypoints, atol=1e-3)

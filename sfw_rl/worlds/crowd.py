@@ -35,7 +35,7 @@ class CrowdConfig:
     pattern: str = "circle"  # circle | square
     people: int = 5
     radius: float = 4.0  # circle crossing: circle radius, m (the robot's route is its diameter)
-    width: float = 10.0  # square crossing: square size, m, centred on the origin
+    width: float = 10.0  # square crossing: square size, m, centred on the middle of the world's bounds
     height: float = 10.0
     noise: float = 0.5  # circle crossing: each start coordinate moves by up to this, m
     ped_speed: float = 0.6  # desired speed of every person, m/s
@@ -69,8 +69,9 @@ class CrowdConfig:
 
 
 class CrowdGenerator:
-    """Circle- or square-crossing scenarios in an open ``world`` (``worlds/crowd.yaml``) centred on the
-    origin; every person's start, goal and straight walk must lie in the world's free space."""
+    """Circle- or square-crossing scenarios in an open ``world`` (``worlds/crowd.yaml``), centred on the middle
+    of its bounds (the origin there), so any open layout of a user's can host them; every person's start, goal
+    and straight walk must lie in the world's free space."""
 
     def __init__(self, world: World, cfg: CrowdConfig | None = None, robot_radius: float = DEFAULT_ROBOT_RADIUS):
         self.world = world
@@ -78,11 +79,13 @@ class CrowdGenerator:
         self.cfg.validate()
         self.robot_radius = robot_radius
         c = self.cfg
-        self.start = np.array([0.0, -c.radius if c.pattern == "circle" else -c.height / 2])
-        self.goal = -self.start
+        x0, y0, x1, y1 = world.bounds
+        self.centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+        half = np.array([0.0, c.radius if c.pattern == "circle" else c.height / 2])
+        self.start, self.goal = self.centre - half, self.centre + half
         for what, xy in (("robot start", self.start), ("robot goal", self.goal)):
             if not world.inside_bounds(xy, robot_radius) or world.clearance(xy) <= robot_radius:
-                raise ValueError(f"scenario.crowd: the {what} {tuple(xy)} is not in {world.name}'s free space "
+                raise ValueError(f"scenario.crowd: the {what} ({xy[0]:.2f}, {xy[1]:.2f}) is not in {world.name}'s free space "
                                  "(radius/height too large for the world?)")
         self.randomisation = Randomisation(start_jitter=c.start_jitter, goal_jitter=c.start_jitter,
                                            ped_jitter=c.ped_jitter, speed_scale=tuple(c.speed_scale),
@@ -96,11 +99,11 @@ class CrowdGenerator:
         if c.pattern == "circle":
             a = rng.uniform(0.0, 2.0 * math.pi)
             p = c.radius * np.array([math.cos(a), math.sin(a)]) + rng.uniform(-c.noise, c.noise, 2)
-            return p, -p
+            return self.centre + p, self.centre - p
         sign = rng.choice((-1.0, 1.0))
         p = np.array([sign * rng.uniform(0.0, c.width / 2), rng.uniform(-c.height / 2, c.height / 2)])
         g = np.array([-sign * rng.uniform(0.0, c.width / 2), rng.uniform(-c.height / 2, c.height / 2)])
-        return p, g
+        return self.centre + p, self.centre + g
 
     def scenario(self, seed: int, i: int) -> Scenario:
         """Scenario ``i`` of the draw ``seed``."""

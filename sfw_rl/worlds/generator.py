@@ -252,7 +252,7 @@ def validate_scenario(world: World, scenario: Scenario, planner: GridPlanner,
     for what, xy in (("start", start), ("goal", goal)):
         free = world.inside_bounds(xy) and not world.inside_solid(xy)
         if not free or world.clearance(xy) <= robot_radius:
-            errors.append(f"robot {what} {tuple(np.round(xy, 2))} is not in free space")
+            errors.append(f"robot {what} ({xy[0]:.2f}, {xy[1]:.2f}) is not in free space")
     try:
         path = planner.plan(start, goal)
         if world.clearance(path).min() < robot_radius:
