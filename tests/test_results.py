@@ -106,7 +106,8 @@ def test_the_layout_reports_rebuild_and_the_readme_quotes_them(tmp_path, name, c
         return f"{m:{sign}.1f} [{lo:{sign}.1f}, {hi:{sign}.1f}]"
 
     base = " | ".join(f"{summary['average'][k]['success']:.1f}" for k in ("dwa", "static_best", "stall_rule"))
-    row = (f"| {name.replace('_give_way', ', planner.give_way=true')} | {base} | {ci(summary['seeds']['sfw_sac (5 seeds)']['success'])} | "
+    label = name.replace("_give_way", ", planner.give_way=true")
+    row = (f"| {label} | {base} | {ci(summary['seeds']['sfw_sac (5 seeds)']['success'])} | "
            f"{ci(summary['paired']['seeds']['sfw_sac (5 seeds)']['success'], '+')} | "
            f"{ci(stall['paired']['seeds']['sfw_sac (5 seeds)']['success'], '+')} |")
     assert row in (ROOT / "README.md").read_text()

@@ -85,8 +85,8 @@ class CrowdGenerator:
         self.start, self.goal = self.centre - half, self.centre + half
         for what, xy in (("robot start", self.start), ("robot goal", self.goal)):
             if not world.inside_bounds(xy, robot_radius) or world.clearance(xy) <= robot_radius:
-                raise ValueError(f"scenario.crowd: the {what} ({xy[0]:.2f}, {xy[1]:.2f}) is not in {world.name}'s free space "
-                                 "(radius/height too large for the world?)")
+                raise ValueError(f"scenario.crowd: the {what} ({xy[0]:.2f}, {xy[1]:.2f}) is not in {world.name}'s "
+                                 "free space (radius/height too large for the world?)")
         self.randomisation = Randomisation(start_jitter=c.start_jitter, goal_jitter=c.start_jitter,
                                            ped_jitter=c.ped_jitter, speed_scale=tuple(c.speed_scale),
                                            delay_jitter=c.delay_jitter)
