@@ -81,6 +81,12 @@ def test_the_readme_pools_fresh_and_selection_as_their_runs_give():
         assert f"{m:+.1f} [{lo:+.1f}, {hi:+.1f}] over {ref}" == quoted and quoted in readme
 
 
+def _ci(values: list[float], sign: str = "") -> str:
+    """A report's ``[mean, low, high]`` as the README writes it."""
+    m, lo, hi = values
+    return f"{m:{sign}.1f} [{lo:{sign}.1f}, {hi:{sign}.1f}]"
+
+
 LAYOUTS = ROOT / "results" / "2026-12-22_layouts"
 
 
@@ -101,13 +107,36 @@ def test_the_layout_reports_rebuild_and_the_readme_quotes_them(tmp_path, name, c
     summary = json.loads((folder / "summary.json").read_text())
     stall = json.loads((tmp_path / "stall" / "summary.json").read_text())
 
-    def ci(values: list[float], sign: str = "") -> str:
-        m, lo, hi = values
-        return f"{m:{sign}.1f} [{lo:{sign}.1f}, {hi:{sign}.1f}]"
-
     base = " | ".join(f"{summary['average'][k]['success']:.1f}" for k in ("dwa", "static_best", "stall_rule"))
     label = name.replace("_give_way", ", planner.give_way=true")
-    row = (f"| {label} | {base} | {ci(summary['seeds']['sfw_sac (5 seeds)']['success'])} | "
-           f"{ci(summary['paired']['seeds']['sfw_sac (5 seeds)']['success'], '+')} | "
-           f"{ci(stall['paired']['seeds']['sfw_sac (5 seeds)']['success'], '+')} |")
+    row = (f"| {label} | {base} | {_ci(summary['seeds']['sfw_sac (5 seeds)']['success'])} | "
+           f"{_ci(summary['paired']['seeds']['sfw_sac (5 seeds)']['success'], '+')} | "
+           f"{_ci(stall['paired']['seeds']['sfw_sac (5 seeds)']['success'], '+')} |")
     assert row in (ROOT / "README.md").read_text()
+
+
+GLANCE = [("fresh (training world, 256)", FIVE_SEEDS / "fresh"), ("selection (training world, 256)", SELECTION),
+          ("validation (training world, 64 x 2; picks `best.pt`)", FIVE_SEEDS / "validation"),
+          ("office (new layout, 128)", FIVE_SEEDS / "office"), ("rooms (new layout, 128)", LAYOUTS / "rooms"),
+          ("hall (new layout, 128)", LAYOUTS / "hall"), ("lcorridor (new layout, 128)", LAYOUTS / "lcorridor"),
+          ("paper suite (12 test episodes x 10)", FIVE_SEEDS / "paper")]
+
+
+def test_the_readme_at_a_glance_table_is_the_committed_runs(tmp_path, capsys):
+    # every row of README "Results at a glance", from the committed reports (re-tabulated against stall_rule
+    # for its column); and its claims: SFW-SAC ahead of static_best and tied with stall_rule on every set
+    readme = (ROOT / "README.md").read_text()
+
+    for i, (label, folder) in enumerate(GLANCE):
+        assert main([str(folder), "--out", str(tmp_path / str(i)), "--compare-to", "stall_rule"]) == 0
+        capsys.readouterr()
+        summary = json.loads((folder / "summary.json").read_text())
+        stall = json.loads((tmp_path / str(i) / "summary.json").read_text())["paired"]["seeds"]["sfw_sac (5 seeds)"]
+        paired = summary["paired"]["seeds"]["sfw_sac (5 seeds)"]
+        base = " | ".join(f"{summary['average'][k]['success']:.1f}" for k in ("dwa", "static_best", "stall_rule"))
+        row = (f"| {label} | {base} | {_ci(summary['seeds']['sfw_sac (5 seeds)']['success'])} | "
+               f"{_ci(paired['success'], '+')} | {_ci(stall['success'], '+')} | "
+               f"{_ci(paired['proxemics_intimate'], '+')} |")
+        assert row in readme, label
+        assert paired["success"][0] > 0 and stall["success"][1] < 0 < stall["success"][2], label
+        assert all(summary["average"][m]["collision"] == 0 for m in summary["average"]), label
