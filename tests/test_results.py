@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from sfw_rl.tables import main
+from sfw_rl.worlds import scenario_config
 
 ROOT = Path(__file__).resolve().parents[1]
 FIVE_SEEDS = ROOT / "results" / "2026-12-21_sac_default_5_seeds"
@@ -101,7 +102,10 @@ def test_the_layout_reports_rebuild_and_the_readme_quotes_them(tmp_path, name, c
     assert (tmp_path / "static" / "table.md").read_text() == (folder / "table.md").read_text()
     settings = yaml.safe_load((folder / "evaluation.yaml").read_text())
     world, _, give_way = name.partition("_")
-    assert settings["scenario"]["world"] == world and settings["scenario"]["num_scenarios"] == 128
+    layout = yaml.safe_load((ROOT / "conf" / "scenario" / "layout.yaml").read_text())
+    layout.pop("defaults")
+    # the set is exactly scenario=layout scenario.world=<name> (the preset the README tells users about)
+    assert scenario_config(settings["scenario"]) == scenario_config({**layout, "world": world})
     assert settings["planner"]["give_way"] is bool(give_way)
     assert len(settings["checkpoints"]) == 5 and all((ROOT / p).is_file() for p in settings["checkpoints"])
     summary = json.loads((folder / "summary.json").read_text())

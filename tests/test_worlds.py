@@ -372,6 +372,11 @@ def test_config_group_files():
     assert typed["fresh"] == replace(ScenarioConfig(), num_scenarios=256, seed=2, include_world_scenarios=False)
     # the set that chooses between finished trainings: a fourth seed, apart from all three
     assert typed["selection"] == replace(ScenarioConfig(), num_scenarios=256, seed=3, include_world_scenarios=False)
+    # a layout of one's own (README "Results"): world required, nothing held out, 128 scenarios of seed 1
+    assert typed["layout"] == replace(ScenarioConfig(), world="", num_scenarios=128, seed=1,
+                                      include_world_scenarios=False, generator=replace(GeneratorConfig(), holdout=[]))
+    with pytest.raises(ValueError, match=r"^scenario\.world: no world given"):
+        resolve_scenarios(typed["layout"])
     groups = resolve_scenarios(typed["paper"])
     assert [(w.name, len(s)) for w, s in groups] == [("paper_train", 6), ("paper_test", 6)]
     (world, default), = resolve_scenarios(typed["default"])

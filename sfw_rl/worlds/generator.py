@@ -776,6 +776,9 @@ def resolve_scenarios(cfg: ScenarioConfig | DictConfig | dict[str, Any],
     """The scenario set a ``scenario`` config names, grouped by world (one simulator per world).
     ``processes``: how many processes may generate a set that is not on disk yet (:meth:`ScenarioGenerator.sample`)."""
     cfg = scenario_config(cfg)
+    if not cfg.world and (cfg.source != "named" or not cfg.episodes):
+        raise ValueError("scenario.world: no world given; name one in worlds/ or a world file's path "
+                         "(scenario.world=path/to/world.yaml)")
     if cfg.source in ("generator", "crowd") and cfg.num_scenarios < 0:
         raise ValueError(f"scenario.num_scenarios: must be >= 0, got {cfg.num_scenarios}")
     if cfg.source == "generator":
