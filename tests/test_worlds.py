@@ -305,15 +305,19 @@ def test_a_roadmap_too_large_to_build_is_refused_and_a_large_one_announced(monke
     def floor(side: float):
         return parse_world({"name": "floor", "bounds": [0, 0, side, side],
                             "walls": [{"points": [[0, 0], [side, 0], [side, side], [0, side]], "closed": True}],
-                            "scenarios": {"a": {"robot": {"start": [1.0, 1.0, 0.0], "goal": [5.0, 5.0]}}}},
+                            "scenarios": {"a": {"robot": {"start": [0.6, 0.6, 0.0], "goal": [side - 0.6] * 2}}}},
                            "floor.yaml")
 
     with pytest.raises(ValueError, match=r"^floor: the scenario generator's roadmap would have 13,924 nodes: .*"
-                                         r"scenario\.generator\.node_spacing=1 \(now 0\.5 m\) quarters the nodes"):
+                                         r"~85 min.*scenario\.generator\.node_spacing=1\.1 \(now 0\.5 m\) brings it "
+                                         r"to about 3,000$"):
         ScenarioGenerator(floor(60.0), GeneratorConfig(holdout=[]))
+    with pytest.raises(ValueError, match=r"^floor: too little free space for a roadmap \(no point keeps 1\.5 m"):
+        ScenarioGenerator(floor(2.0), GeneratorConfig(holdout=[], node_clearance=1.5))
     monkeypatch.setattr(generator, "_ROADMAP_WARN_NODES", 100)
-    with pytest.warns(RuntimeWarning, match=r"^floor: the scenario generator's roadmap has 196 nodes"):
+    with pytest.warns(RuntimeWarning, match=r"^floor: the scenario generator's roadmap has 196 nodes") as caught:
         ScenarioGenerator(floor(8.0), GeneratorConfig(holdout=[]))
+    assert Path(caught[0].filename).name == "test_worlds.py"  # it points at the line that made the generator
 
 
 def _corridor_between_blocks():
@@ -352,6 +356,15 @@ def test_a_solid_box_is_no_free_space_for_the_generator_or_the_validity_check():
     walker = PedestrianSpec(start=(102.5, 208.0), waypoints=((103.5, 212.0),), cyclic=False)  # all in the box
     errors = validate_scenario(world, replace(sc, pedestrians=(walker,)), planner, ROBOT_RADIUS, 0.35)
     assert errors == ["pedestrian 0: route leaves the free space (clearance < 0.35 m)"]
+    # a reset's jitter that would put the robot deep inside a box falls back to the nominal start
+    sim = Simulator(world, batch_size=64, scenarios=[replace(sc, randomisation=Randomisation(start_jitter=3.0))])
+    start = sim.reset().pose[:, :2].double().numpy()
+    assert not world.inside_solid(start).any() and (np.abs(start - sc.start[:2]) > 1e-6).any()
+    # the crowd benchmark's robot goal, the middle of the bounds (110, 207.5) + radius: 2 m deep in a block
+    from sfw_rl.worlds import CrowdConfig, CrowdGenerator
+
+    with pytest.raises(ValueError, match=r"^scenario\.crowd: the robot goal \(110\.00, 210\.50\) is not in blocks'"):
+        CrowdGenerator(world, CrowdConfig(radius=3.0))
 
 
 # ------------------------------------------------------------------------------ config group

@@ -130,9 +130,10 @@ class Simulator:
         return lo + (hi - lo) * u
 
     def _keep_free(self, candidate: Tensor, nominal: Tensor, clearance: Tensor | float) -> Tensor:
-        """Jittered points that land in a wall fall back to the nominal point."""
+        """Jittered points that land in a wall or inside a solid box fall back to the nominal point (deep inside a
+        large box the distance to its edges is large; the distance field, 0 inside boxes, is not)."""
         ok = (obstacle_distance(candidate, self.wt.segments, self.wt.circles) > clearance) & \
-            self.wt.inside_bounds(candidate)
+            self.wt.inside_bounds(candidate) & (self.wt.distance_at(candidate) > 0)
         return torch.where(ok.unsqueeze(-1), candidate, nominal)
 
     def reset(self, mask: Tensor | None = None, scenario: Tensor | None = None, draw: Tensor | None = None

@@ -3,7 +3,7 @@ square crossing (CrowdNav, Chen et al. 2019, and the papers that report on it).
 
 - **circle crossing**: ``people`` people start on a circle of ``radius`` (uniform angle, each coordinate
   moved by up to ``noise``) and walk to the antipodal point of their start; the robot crosses the circle
-  from ``(0, -radius)`` to ``(0, radius)``.
+  from ``(0, -radius)`` to ``(0, radius)``, relative to the middle of the world's bounds.
 - **square crossing**: each person starts at a random point of one half of a ``width`` x ``height`` square
   (west or east, at random) and walks to a random point of the other half; same robot.
 
@@ -84,7 +84,8 @@ class CrowdGenerator:
         half = np.array([0.0, c.radius if c.pattern == "circle" else c.height / 2])
         self.start, self.goal = self.centre - half, self.centre + half
         for what, xy in (("robot start", self.start), ("robot goal", self.goal)):
-            if not world.inside_bounds(xy, robot_radius) or world.clearance(xy) <= robot_radius:
+            if (not world.inside_bounds(xy, robot_radius) or world.inside_solid(xy)
+                    or world.clearance(xy) <= robot_radius):
                 raise ValueError(f"scenario.crowd: the {what} ({xy[0]:.2f}, {xy[1]:.2f}) is not in {world.name}'s "
                                  "free space (radius/height too large for the world?)")
         self.randomisation = Randomisation(start_jitter=c.start_jitter, goal_jitter=c.start_jitter,

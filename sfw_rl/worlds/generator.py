@@ -59,11 +59,13 @@ _GROUP_SPACING = 0.7  # centre distance of two people walking or standing side b
 # only at a desired speed of at least about (1.0 - h) m/s: the jambs push back harder than a slow walker's
 # goal force pulls (measured: a 1.4 m door needs 0.3 m/s, 1.5 m 0.25, 1.6 m 0.2, 1.8 m 0.1).
 _STALL_SPEED_AT = 1.0
-# The roadmap's all-pairs route table is n x n float64 and Floyd-Warshall takes O(n^3): ~45 s at 2,900 nodes
-# (a 32 x 24 m open hall at the default 0.5 m spacing) on the 2-core development machine, ~1 h and 2 GB at
-# 12,000. Past the first count the generator says what it costs; past the second it refuses.
+# The roadmap's all-pairs route table is n x n float64 and Floyd-Warshall takes O(n^3): 44 s at 2,852 nodes
+# (a 32 x 24 m open hall at the default 0.5 m spacing) on the 2-core development machine, so ~1 h at 12,000,
+# with two n x n arrays alive at a time (2.1 GB there). Past the first count the generator says what it
+# costs; past the second it refuses.
 _ROADMAP_WARN_NODES = 3000
 _ROADMAP_MAX_NODES = 12000
+_FLOYD_S_PER_NODE3 = 44.0 / 2852**3
 _STALL_IGNORE_ENDS = 0.8  # metres at either end of a route where walls do not oppose the walk
 
 
@@ -325,16 +327,20 @@ def _build_roadmap(world: World, spacing: float, clearance: float) -> _Roadmap:
     ok = (world.clearance(grid) >= clearance) & ~world.inside_solid(grid)
     ok &= world.inside_bounds(grid)
     n = int(ok.sum())
+    if n == 0:
+        raise ValueError(f"{world.name}: too little free space for a roadmap (no point keeps {clearance:g} m from "
+                         "walls: scenario.generator.node_clearance)")
     if n > _ROADMAP_WARN_NODES:
-        table = f"{n:,} nodes: its all-pairs route table takes {n * n * 8 / 2**30:.1f} GB and O(n^3) time"
-        fewer = (f"scenario.generator.node_spacing={2 * spacing:g} (now {spacing:g} m) quarters the nodes, "
-                 "which makes the table 16x smaller and 64x faster")
+        minutes = _FLOYD_S_PER_NODE3 * n**3 / 60
+        table = (f"{n:,} nodes: its all-pairs route table needs {2 * n * n * 8 / 2**30:.1f} GB while it is built "
+                 f"and ~{minutes:,.0f} min here")
+        fewer = math.ceil(10 * spacing * math.sqrt(n / _ROADMAP_WARN_NODES)) / 10  # about the warning's count
+        hint = (f"scenario.generator.node_spacing={fewer:g} (now {spacing:g} m) brings it to about "
+                f"{_ROADMAP_WARN_NODES:,}")
         if n > _ROADMAP_MAX_NODES:
-            raise ValueError(f"{world.name}: the scenario generator's roadmap would have {table} (about an hour); "
-                             f"{fewer}")
-        warnings.warn(f"{world.name}: the scenario generator's roadmap has {table} (minutes, once per "
-                      f"world and process; a generated set is then kept on disk); {fewer}", RuntimeWarning,
-                      stacklevel=4)
+            raise ValueError(f"{world.name}: the scenario generator's roadmap would have {table}; {hint}")
+        warnings.warn(f"{world.name}: the scenario generator's roadmap has {table} (once per world and process; "
+                      f"a generated set is then kept on disk); {hint}", RuntimeWarning, stacklevel=3)
     index = -np.ones(ok.shape, dtype=np.int64)
     index[ok] = np.arange(n)
     nodes = grid[ok]
