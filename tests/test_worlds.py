@@ -11,12 +11,10 @@ import torch
 import yaml
 from omegaconf import OmegaConf
 
-from sfw_rl.sim.config import PeopleConfig, SimConfig
-from sfw_rl.sim.geometry import crosses_segments
 from sfw_rl.sim.maps import build_world_tensors
 from sfw_rl.sim.path import GridPlanner
 from sfw_rl.sim.simulator import Simulator
-from sfw_rl.sim.world import PedestrianSpec, Randomisation, load_world
+from sfw_rl.sim.world import WORLDS_DIR, PedestrianSpec, Randomisation, load_world
 from sfw_rl.worlds import (
     PAPER_EPISODES,
     GeneratorConfig,
@@ -28,6 +26,7 @@ from sfw_rl.worlds import (
     validate_scenario,
 )
 from sfw_rl.worlds.__main__ import main
+from sfw_rl.worlds.check import people_rollout, route_problems
 from sfw_rl.worlds.generator import Polyline, _FreeSpace, _leg_samples, _unit_steps
 
 ROBOT_RADIUS = 0.4
@@ -61,49 +60,6 @@ def generator(worlds):
 @pytest.fixture(scope="module")
 def generated(generator):
     return generator.sample(1000, seed=0)  # no timing here: tests never time the machine
-
-
-def _rollout(world, scenarios, seconds: float):
-    """People's positions [B,T+1,P,2] with the robot held still, pedestrians ignoring it (so only their
-    own routes, walls and each other move them) and robot-person contact not ending the episode."""
-    cfg = SimConfig(people=PeopleConfig(robot_mode="ignore"), person_margin=float("-inf"))
-    sim = Simulator(world, cfg, batch_size=len(scenarios), scenarios=scenarios)
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)  # tensors this small run fastest on one thread; a busy machine cannot stall it
-    try:
-        st = sim.reset(scenario=torch.arange(len(scenarios)))
-        pos, crossed = [st.ped_pos.clone()], torch.zeros_like(st.ped_mask)
-        for _ in range(int(round(seconds / cfg.dt))):
-            before = st.ped_pos.clone()
-            st = sim.step(torch.zeros(len(scenarios), 2))
-            crossed |= crosses_segments(before, st.ped_pos, sim.wt.segments)
-            pos.append(st.ped_pos.clone())
-    finally:
-        torch.set_num_threads(threads)
-    return sim, torch.stack(pos, 1), crossed
-
-
-def _check_routes_followed(sim, scenarios, pos, crossed) -> None:
-    """Nobody walks through a wall or leaves the map, standing people stand, and every walker reaches its
-    first waypoint (or gets 1 m closer to it) and is not stuck at the end: it still moves (0.3 m in the
-    last 3 s) unless it has arrived at its last waypoint."""
-    st = sim.state
-    assert not crossed.any(), "a pedestrian moved through a wall"
-    assert sim.wt.inside_bounds(pos[st.ped_mask.unsqueeze(1).expand(-1, pos.shape[1], -1)]).all()
-    tail = int(round(3.0 / sim.cfg.dt))
-    for b, sc in enumerate(scenarios):
-        for j, ped in enumerate(sc.pedestrians):
-            track = pos[b, :, j]
-            if ped.behaviour == "static":
-                assert torch.allclose(track, track[0]), f"{sc.name} p{j} should stand still"
-                continue
-            first = st.ped_waypoints[b, j, 0]  # as jittered at reset
-            d = torch.linalg.vector_norm(track - first, dim=-1)
-            assert d.min() < 0.5 or d[-1] < d[0] - 1.0, f"{sc.name} p{j} does not get to its first waypoint"
-            last = st.ped_waypoints[b, j, int(st.ped_n_waypoints[b, j]) - 1]
-            arrived = not ped.cyclic and torch.linalg.vector_norm(track[-1] - last) < 0.6
-            moved = torch.linalg.vector_norm(track[-tail:] - track[-tail - 1 : -1], dim=-1).sum()
-            assert arrived or moved > 0.3, f"{sc.name} p{j} is stuck at {track[-1].tolist()}"
 
 
 # ------------------------------------------------------------------------------ the paper's episodes
@@ -151,8 +107,7 @@ def test_people_follow_their_routes_without_crossing_walls(worlds, world_name):
     """All scenarios of a world in one batch, randomised as at training time, 30 s with the robot still."""
     world = worlds[world_name]
     scenarios = list(world.scenarios.values())
-    sim, pos, crossed = _rollout(world, scenarios, 30.0)
-    _check_routes_followed(sim, scenarios, pos, crossed)
+    assert route_problems(world, scenarios, 30.0) == []
 
 
 @pytest.mark.parametrize("world_name", ["rooms", "hall", "lcorridor"])
@@ -164,8 +119,7 @@ def test_the_reporting_layouts_hold_valid_scenarios_and_generate_more(world_name
     for name, sc in world.scenarios.items():
         assert validate_scenario(world, sc, planner) == [], name
     scenarios = list(world.scenarios.values())
-    sim, pos, crossed = _rollout(world, scenarios, 30.0)
-    _check_routes_followed(sim, scenarios, pos, crossed)
+    assert route_problems(world, scenarios, 30.0) == []
     drawn = ScenarioGenerator(world, GeneratorConfig(holdout=[])).sample(4, seed=1)
     assert all(validate_scenario(world, sc, planner, ROBOT_RADIUS, 0.35) == [] for sc in drawn)
 
@@ -176,7 +130,7 @@ def test_people_meet_the_robot_where_the_episode_says(worlds, world_name):
     (1 s to get going): the people's timing creates the interaction the episode is about."""
     world = worlds[world_name]
     scenarios = [replace(sc, randomisation=Randomisation()) for sc in world.scenarios.values()]
-    sim, pos, _ = _rollout(world, scenarios, 40.0)
+    sim, pos, _ = people_rollout(world, scenarios, 40.0)
     times = torch.arange(pos.shape[1]) * sim.cfg.dt
     for b, (sc, path) in enumerate(zip(scenarios, sim.global_paths(), strict=True)):
         line = Polyline(path)
@@ -267,8 +221,7 @@ def test_free_space_lookups_match_their_plain_forms(worlds):
 def test_generated_people_follow_their_routes(worlds, generated):
     """Generated scenarios form a simulator bank, and their people walk their routes without stalling."""
     scenarios = generated[:64]
-    sim, pos, crossed = _rollout(worlds["paper_train"], scenarios, 30.0)
-    _check_routes_followed(sim, scenarios, pos, crossed)
+    assert route_problems(worlds["paper_train"], scenarios, 30.0) == []
 
 
 def test_generator_refuses_bad_ranges(worlds):
@@ -415,6 +368,40 @@ def test_show_writes_a_png(tmp_path):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert main(["show", "default", "--out", str(tmp_path / "all.png")]) == 0
     assert (tmp_path / "all.png").stat().st_size > 0
+
+
+def test_check_passes_every_shipped_world(capsys):
+    # the checks the suite applies to the paper's worlds, on every world file in worlds/, by the command users run
+    assert main(["check"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == len(list(WORLDS_DIR.glob("*.yaml"))) and all(": ok (" in line for line in out), out
+
+
+def test_check_names_what_a_bad_scenario_gets_wrong(tmp_path, capsys):
+    """A person standing on the robot, a walker whose turning point hugs a wall (the wall holds them off it:
+    stuck), and a person walking through a wall: one line each, status 1; a file that does not load is listed
+    as invalid."""
+    room = {"name": "bad", "bounds": [0, 0, 10, 6],
+            "walls": [{"points": [[0, 0], [10, 0], [10, 6], [0, 6]], "closed": True},
+                      {"points": [[5, 0], [5, 4]]}],
+            "obstacles": [{"circle": {"center": [1.0, 1.0], "radius": 0.5}}],
+            "scenarios": {
+                "on_robot": {"robot": {"start": [2.5, 1.5, 0.0], "goal": [8.0, 1.0]},
+                             "pedestrians": [{"start": [2.9, 1.5], "behaviour": "static"}]},
+                "hugging": {"robot": {"start": [1.0, 5.0, 0.0], "goal": [8.0, 5.0]},
+                            "pedestrians": [{"start": [2.0, 3.0], "waypoints": [[4.8, 2.0], [2.0, 2.0]],
+                                             "cyclic": False, "speed": 0.4}]},
+                "through": {"robot": {"start": [1.0, 5.0, 0.0], "goal": [8.0, 5.0]},
+                            "pedestrians": [{"start": [3.0, 1.5], "waypoints": [[7.0, 1.5]], "cyclic": False}]}}}
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(room))
+    (tmp_path / "broken.yaml").write_text("name: broken\nbounds: [0, 0]\n")
+    assert main(["check", "--no-generator", str(tmp_path)]) == 1
+    out = capsys.readouterr().out
+    assert "broken: invalid: " in out and "bad: " in out
+    assert "  on_robot: pedestrian 0: starts on top of the robot" in out
+    assert "  through: pedestrian 0: route crosses a wall" in out
+    assert "  hugging p0: stuck at (4.28, 2.0) after 30 s (a wall in the way, or a waypoint too close" in out
+    assert main(["check", "--seconds", "0", str(tmp_path)]) == 2
 
 
 def test_list_reads_world_files_and_folders_given_to_it(tmp_path, capsys):

@@ -42,7 +42,7 @@ scenarios:
     time_limit: 80
     pedestrians:
       - start: [2.6, 1.2]
-        waypoints: [[11.5, 1.2]]
+        waypoints: [[9.4, 1.2]]   # stops 1.6 m short of the goal (not on it), ~20 s after the robot passed
         cyclic: false
         speed: 0.25
       - start: [6.2, 3.2]

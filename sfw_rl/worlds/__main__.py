@@ -1,7 +1,12 @@
-"""Command line for worlds: ``python -m sfw_rl.worlds list | show | show-all | sample | import-map | export-map``.
+"""Command line for worlds: ``python -m sfw_rl.worlds list | check | show | show-all | sample | import-map |
+export-map``.
 
     list [PATH ...]                        the worlds in worlds/ (or in the given files and folders) and their
                                            scenarios, with descriptions
+    check [PATH ...] [--seconds S] [--no-generator]
+                                           what the worlds' hand-made scenarios would get wrong (invalid
+                                           starts, goals and routes; people who never reach a waypoint or
+                                           get stuck; a layout the generator cannot draw in); status 1 if any
     show WORLD [SCENARIO] [--out FILE]     PNG of one scenario, or of all the world's scenarios in a grid
     show-all [--out-dir DIR]               PNGs of the paper's 12 test episodes and of both paper worlds
     sample [--n N] [--seed S] [--out FILE] PNG of N generated training scenarios (scenario=train, the default)
@@ -65,6 +70,30 @@ def _list(paths: list[Path]) -> int:
     return status
 
 
+def _check(paths: list[Path], seconds: float, generator: bool) -> int:
+    from .check import check_world
+
+    status = 0
+    for path in _world_files(paths):
+        try:
+            world = load_world(path)
+        except WorldError as e:
+            print(f"{path.stem}: invalid: {e}")
+            status = 1
+            continue
+        problems = check_world(world, seconds, generator)
+        if problems:
+            status = 1
+            print(f"{world.name}: {len(problems)} problem{'s' * (len(problems) > 1)}")
+            for p in problems:
+                print(f"  {p}")
+        else:
+            drawn = "; the generator draws scenarios in it" if generator else ""
+            print(f"{world.name}: ok ({len(world.scenarios)} scenarios valid; their people follow their routes "
+                  f"for {seconds:g} s{drawn})")
+    return status
+
+
 def _show(world_name: str, scenario: str | None, out: Path | None, dpi: int = 110) -> int:
     world = load_world(world_name)
     if scenario is None:
@@ -103,6 +132,12 @@ def main(argv: list[str] | None = None) -> int:
     lst = sub.add_parser("list", help="list worlds and their scenarios")
     lst.add_argument("paths", nargs="*", type=Path, metavar="PATH",
                      help="world files or folders of them (default: worlds/)")
+    chk = sub.add_parser("check", help="find what the worlds' hand-made scenarios would get wrong")
+    chk.add_argument("paths", nargs="*", type=Path, metavar="PATH",
+                     help="world files or folders of them (default: worlds/)")
+    chk.add_argument("--seconds", type=float, default=30.0, help="how long the people walk (robot held still)")
+    chk.add_argument("--no-generator", dest="generator", action="store_false",
+                     help="skip the scenario generator's probe (its roadmap can take minutes on a large map)")
     show = sub.add_parser("show", help="render a world's scenario (or all of them) to a PNG")
     show.add_argument("world", help="world name (worlds/<name>.yaml) or path to a world file")
     show.add_argument("scenario", nargs="?", help="scenario name; all scenarios when left out")
@@ -153,6 +188,10 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.command == "list":
             return _list(args.paths)
+        if args.command == "check":
+            if not 0 < args.seconds < math.inf:
+                raise WorldError(f"--seconds: must be > 0, got {args.seconds:g}")
+            return _check(args.paths, args.seconds, args.generator)
         if args.command == "show":
             return _show(args.world, args.scenario, args.out, args.dpi)
         if args.command == "sample":

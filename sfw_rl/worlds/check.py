@@ -1,0 +1,112 @@
+"""What a world file's hand-made scenarios would get wrong, found before a run uses them
+(``python -m sfw_rl.worlds check``).
+
+Loading a world checks its format; a scenario can still be unfair or physically wrong in ways only geometry
+and a short simulation show: a start in a wall, a pedestrian route through an obstacle, a turning point so
+close to a wall that the walker never reaches it and stands there for the whole episode. Three checks, the
+ones the test suite applies to the repository's worlds:
+
+1. :func:`~sfw_rl.worlds.generator.validate_scenario` on every scenario (free starts and goals, a global
+   path, people's routes in free space and across no wall, nobody on the robot or stopping on its goal);
+2. :func:`route_problems`: every scenario's people walk ``seconds`` with the robot held still and ignored,
+   and must not pass through a wall, must reach their first waypoint and must not stand stuck short of
+   their last;
+3. the scenario generator builds its roadmap in the world and draws a few scenarios, since a layout is
+   often evaluated on generated scenarios (``scenario=layout``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+
+from sfw_rl.sim.config import PeopleConfig, SimConfig
+from sfw_rl.sim.geometry import crosses_segments
+from sfw_rl.sim.maps import build_world_tensors
+from sfw_rl.sim.path import GridPlanner
+from sfw_rl.sim.simulator import Simulator
+from sfw_rl.sim.world import DEFAULT_ROBOT_RADIUS, Scenario, World
+
+from .config import GeneratorConfig
+from .generator import ScenarioGenerator, validate_scenario
+
+REACHED_FIRST = 0.5  # metres: a walker has reached its first waypoint (or got 1 m closer to it)
+ARRIVED = 0.6  # metres from a non-cyclic walker's last waypoint that count as arrived
+STUCK_WINDOW = 3.0  # seconds at the end of the rollout ...
+STUCK_DISTANCE = 0.3  # ... in which a walker that has not arrived must move at least this far
+
+
+def people_rollout(world: World, scenarios: Sequence[Scenario], seconds: float
+                   ) -> tuple[Simulator, torch.Tensor, torch.Tensor]:
+    """People's positions [B, T+1, P, 2] over ``seconds`` with the robot held still, the people ignoring it
+    (so only their routes, the walls and each other move them) and robot-person contact not ending an
+    episode; also whether each person ever moved across a wall segment [B, P]. All scenarios in one batch,
+    randomised as at a reset."""
+    cfg = SimConfig(people=PeopleConfig(robot_mode="ignore"), person_margin=float("-inf"))
+    sim = Simulator(world, cfg, batch_size=len(scenarios), scenarios=list(scenarios))
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # tensors this small run fastest on one thread; a busy machine cannot stall it
+    try:
+        st = sim.reset(scenario=torch.arange(len(scenarios)))
+        pos, crossed = [st.ped_pos.clone()], torch.zeros_like(st.ped_mask)
+        for _ in range(int(round(seconds / cfg.dt))):
+            before = st.ped_pos.clone()
+            st = sim.step(torch.zeros(len(scenarios), 2))
+            crossed |= crosses_segments(before, st.ped_pos, sim.wt.segments)
+            pos.append(st.ped_pos.clone())
+    finally:
+        torch.set_num_threads(threads)
+    return sim, torch.stack(pos, 1), crossed
+
+
+def route_problems(world: World, scenarios: Sequence[Scenario], seconds: float = 30.0) -> list[str]:
+    """What goes wrong with the scenarios' people over a :func:`people_rollout` of ``seconds``, one line each
+    (``<scenario> p<i>: ...``): walking through a wall or off the map, a standing person moving, a walker
+    that never reaches its first waypoint (nor gets 1 m closer to it), or one that stands still over the
+    last 3 s short of its last waypoint. Empty when every person follows their route."""
+    if not scenarios:
+        return []
+    sim, pos, crossed = people_rollout(world, scenarios, seconds)
+    st = sim.state
+    problems: list[str] = []
+    tail = max(1, int(round(STUCK_WINDOW / sim.cfg.dt)))
+    for b, sc in enumerate(scenarios):
+        for j, ped in enumerate(sc.pedestrians):
+            track = pos[b, :, j]
+            where = f"{sc.name} p{j}"
+            if bool(crossed[b, j]):
+                problems.append(f"{where}: walks through a wall")
+            if not bool(sim.wt.inside_bounds(track).all()):
+                problems.append(f"{where}: leaves the map")
+            if ped.behaviour == "static":
+                if not torch.allclose(track, track[0]):
+                    problems.append(f"{where}: should stand still but moves")
+                continue
+            first = st.ped_waypoints[b, j, 0]  # as jittered at the reset
+            d = torch.linalg.vector_norm(track - first, dim=-1)
+            if not (d.min() < REACHED_FIRST or d[-1] < d[0] - 1.0):
+                problems.append(f"{where}: never gets to its first waypoint {tuple(round(float(v), 2) for v in first)}")
+            last = st.ped_waypoints[b, j, int(st.ped_n_waypoints[b, j]) - 1]
+            arrived = not ped.cyclic and float(torch.linalg.vector_norm(track[-1] - last)) < ARRIVED
+            moved = float(torch.linalg.vector_norm(track[-tail:] - track[-tail - 1:-1], dim=-1).sum())
+            if not arrived and moved <= STUCK_DISTANCE:
+                at = tuple(round(float(v), 2) for v in track[-1])
+                problems.append(f"{where}: stuck at {at} after {seconds:g} s (a wall in the way, or a waypoint too "
+                                "close to one? keep turning points ~0.8 m off walls, docs/world-format.md)")
+    return problems
+
+
+def check_world(world: World, seconds: float = 30.0, generator: bool = True,
+                robot_radius: float = DEFAULT_ROBOT_RADIUS) -> list[str]:
+    """Every problem of ``world``'s scenarios (module docstring), one line each; empty when it is fine."""
+    planner = GridPlanner(build_world_tensors(world), robot_radius)
+    problems = [f"{name}: {p}" for name, sc in world.scenarios.items() for p in validate_scenario(world, sc, planner,
+                                                                                                   robot_radius)]
+    problems += route_problems(world, list(world.scenarios.values()), seconds)
+    if generator:
+        try:
+            ScenarioGenerator(world, GeneratorConfig(holdout=[]), robot_radius).sample(4, seed=1)
+        except ValueError as e:
+            problems.append(f"scenario generator: {e}")
+    return problems
