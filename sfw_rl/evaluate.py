@@ -35,6 +35,7 @@ from sfw_rl.runs.run_folder import discard_run_dir
 from sfw_rl.sim.path import PathError
 from sfw_rl.sim.simulator import check_world_scenarios_reachable
 from sfw_rl.sim.world import Scenario, World
+from sfw_rl.worlds.check import scenario_warnings
 from sfw_rl.worlds.generator import resolve_scenarios
 
 register()
@@ -172,6 +173,8 @@ def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
     groups = resolve_scenarios(cfg.scenario, cfg.sim.robot.radius)
     for world, scenarios in groups:  # a walled-off goal of a world file: refused before any episode runs
         check_world_scenarios_reachable(world, scenarios, cfg.sim)
+        for line in scenario_warnings(world, scenarios, cfg.sim.robot.radius):  # runs, but says what is off
+            print(f"evaluate: warning: {line} (python -m sfw_rl.worlds check)", file=sys.stderr)
     names = [sc.name for _, scenarios in groups for sc in scenarios]
     unknown = [e for e in cfg.plot_episodes if e not in names]
     if unknown:  # refused now, not discovered as a missing plot once every episode has run

@@ -124,3 +124,24 @@ def test_sfw_sac_needs_a_checkpoint(tmp_path):
     r = run_eval(tmp_path, "methods=[sfw_sac]", f"hydra.run.dir={tmp_path / 'x'}")
     assert r.returncode == 2 and "checkpoint" in r.stderr
 
+
+
+@pytest.mark.integration
+def test_a_scenario_with_problems_runs_with_a_warning_naming_them(tmp_path):
+    """A world file whose person walks through a wall: the evaluation still runs, and says first, on stderr,
+    what `python -m sfw_rl.worlds check` would say about it."""
+    import yaml
+
+    world = {"name": "leaky", "bounds": [0, 0, 10, 4],
+             "walls": [{"points": [[0, 0], [10, 0], [10, 4], [0, 4]], "closed": True}, {"points": [[5, 0], [5, 1.5]]}],
+             "scenarios": {"through": {"robot": {"start": [1.0, 3.0, 0.0], "goal": [9.0, 3.0]}, "time_limit": 3,
+                                       "pedestrians": [{"start": [3.0, 0.8], "waypoints": [[7.0, 0.8]],
+                                                        "cyclic": False}]}}}
+    path = tmp_path / "leaky.yaml"
+    path.write_text(yaml.safe_dump(world))
+    r = run_eval(tmp_path, "scenario=default", f"scenario.world={path}", "methods=[dwa]", "plots=false",
+                 f"hydra.run.dir={tmp_path / 'out'}")
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert (f"evaluate: warning: {path}: scenarios.through: pedestrian 0: route crosses a wall "
+            "(python -m sfw_rl.worlds check)") in r.stderr
+    assert len(list(csv.DictReader(open(tmp_path / "out" / "runs.csv")))) == 1

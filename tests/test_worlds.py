@@ -402,6 +402,13 @@ def test_check_names_what_a_bad_scenario_gets_wrong(tmp_path, capsys):
     assert "  through: pedestrian 0: route crosses a wall" in out
     assert "  hugging p0: stuck at (4.28, 2.0) after 30 s (a wall in the way, or a waypoint too close" in out
     assert main(["check", "--seconds", "0", str(tmp_path)]) == 2
+    # what evaluate prints before it runs such a world: the file's own scenarios only, naming file and scenario
+    from sfw_rl.worlds.check import scenario_warnings
+
+    world = load_world(tmp_path / "bad.yaml")
+    lines = scenario_warnings(world, list(world.scenarios.values()))
+    assert f"{tmp_path / 'bad.yaml'}: scenarios.through: pedestrian 0: route crosses a wall" in lines
+    assert len(lines) == 4 and scenario_warnings(world, [replace(world.scenarios["through"], name="gen")]) == []
 
 
 def test_list_reads_world_files_and_folders_given_to_it(tmp_path, capsys):

@@ -97,6 +97,20 @@ def route_problems(world: World, scenarios: Sequence[Scenario], seconds: float =
     return problems
 
 
+def scenario_warnings(world: World, scenarios: Sequence[Scenario],
+                      robot_radius: float = DEFAULT_ROBOT_RADIUS) -> list[str]:
+    """:func:`~sfw_rl.worlds.generator.validate_scenario`'s problems with the world file's own scenarios among
+    ``scenarios`` (generated ones are valid by construction), one line each naming file and scenario: what
+    an evaluation prints before it runs a layout a user brought (one A* per scenario)."""
+    own = [s for s in scenarios if world.scenarios.get(s.name) == s]
+    if not own:
+        return []
+    planner = GridPlanner(build_world_tensors(world), robot_radius)
+    where = world.path or world.name
+    return [f"{where}: scenarios.{s.name}: {p}" for s in own
+            for p in validate_scenario(world, s, planner, robot_radius)]
+
+
 def check_world(world: World, seconds: float = 30.0, generator: bool = True,
                 robot_radius: float = DEFAULT_ROBOT_RADIUS) -> list[str]:
     """Every problem of ``world``'s scenarios (module docstring), one line each; empty when it is fine."""
