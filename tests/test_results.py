@@ -91,7 +91,7 @@ def _ci(values: list[float], sign: str = "") -> str:
 LAYOUTS = ROOT / "results" / "2026-12-22_layouts"
 
 
-@pytest.mark.parametrize("name", ["rooms", "hall", "lcorridor", "lcorridor_give_way"])
+@pytest.mark.parametrize("name", [f"{w}{g}" for g in ("", "_give_way") for w in ("rooms", "hall", "lcorridor")])
 def test_the_layout_reports_rebuild_and_the_readme_quotes_them(tmp_path, name, capsys):
     # each layout's report rebuilds from its runs; the README's row is its numbers, with the difference to
     # stall_rule made by re-tabulating the same runs against it (lcorridor_give_way: planner.give_way=true)
