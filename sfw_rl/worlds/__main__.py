@@ -23,11 +23,12 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 from omegaconf import OmegaConf
 
-from sfw_rl.sim.world import WORLDS_DIR, WorldError, load_world
+from sfw_rl.sim.world import WORLDS_DIR, World, WorldError, load_world
 
 from .generator import PAPER_EPISODES, ScenarioGenerator, scenario_config
 from .mapio import export_map, import_map
@@ -54,13 +55,21 @@ def _world_files(paths: list[Path]) -> list[Path]:
     return files
 
 
-def _list(paths: list[Path]) -> int:
-    status = 0
+def _loaded(paths: list[Path]) -> Iterator[World | None]:
+    """Each world file of :func:`_world_files`, loaded; a file that does not load is printed as invalid, in
+    its place in the listing, and given as None."""
     for path in _world_files(paths):
         try:
-            world = load_world(path)
+            yield load_world(path)
         except WorldError as e:
             print(f"{path.stem}: invalid: {e}")
+            yield None
+
+
+def _list(paths: list[Path]) -> int:
+    status = 0
+    for world in _loaded(paths):
+        if world is None:
             status = 1
             continue
         x0, y0, x1, y1 = world.bounds
@@ -74,11 +83,8 @@ def _check(paths: list[Path], seconds: float, generator: bool) -> int:
     from .check import check_world
 
     status = 0
-    for path in _world_files(paths):
-        try:
-            world = load_world(path)
-        except WorldError as e:
-            print(f"{path.stem}: invalid: {e}")
+    for world in _loaded(paths):
+        if world is None:
             status = 1
             continue
         problems = check_world(world, seconds, generator)

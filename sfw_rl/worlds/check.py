@@ -97,27 +97,31 @@ def route_problems(world: World, scenarios: Sequence[Scenario], seconds: float =
     return problems
 
 
+def _validation_problems(world: World, scenarios: Sequence[Scenario], robot_radius: float) -> list[tuple[str, str]]:
+    """(scenario name, problem) for every :func:`~sfw_rl.worlds.generator.validate_scenario` problem of
+    ``scenarios`` (one A* each)."""
+    if not scenarios:
+        return []
+    planner = GridPlanner(build_world_tensors(world), robot_radius)
+    return [(s.name, p) for s in scenarios for p in validate_scenario(world, s, planner, robot_radius)]
+
+
 def scenario_warnings(world: World, scenarios: Sequence[Scenario],
                       robot_radius: float = DEFAULT_ROBOT_RADIUS) -> list[str]:
     """:func:`~sfw_rl.worlds.generator.validate_scenario`'s problems with the world file's own scenarios among
     ``scenarios`` (generated ones are valid by construction), one line each naming file and scenario: what
-    an evaluation prints before it runs a layout a user brought (one A* per scenario)."""
+    an evaluation prints before it runs a layout a user brought."""
     own = [s for s in scenarios if world.scenarios.get(s.name) == s]
-    if not own:
-        return []
-    planner = GridPlanner(build_world_tensors(world), robot_radius)
     where = world.path or world.name
-    return [f"{where}: scenarios.{s.name}: {p}" for s in own
-            for p in validate_scenario(world, s, planner, robot_radius)]
+    return [f"{where}: scenarios.{name}: {p}" for name, p in _validation_problems(world, own, robot_radius)]
 
 
 def check_world(world: World, seconds: float = 30.0, generator: bool = True,
                 robot_radius: float = DEFAULT_ROBOT_RADIUS) -> list[str]:
     """Every problem of ``world``'s scenarios (module docstring), one line each; empty when it is fine."""
-    planner = GridPlanner(build_world_tensors(world), robot_radius)
-    problems = [f"{name}: {p}" for name, sc in world.scenarios.items() for p in validate_scenario(world, sc, planner,
-                                                                                                   robot_radius)]
-    problems += route_problems(world, list(world.scenarios.values()), seconds)
+    scenarios = list(world.scenarios.values())
+    problems = [f"{name}: {p}" for name, p in _validation_problems(world, scenarios, robot_radius)]
+    problems += route_problems(world, scenarios, seconds)
     if generator:
         try:
             ScenarioGenerator(world, GeneratorConfig(holdout=[]), robot_radius).sample(4, seed=1)
