@@ -1,8 +1,9 @@
-"""Run an exported SFW-SAC policy without TorchRL: raw 59-value observation in, the planner's 5 weights out.
+"""Run an exported SFW-SAC policy without TorchRL: the raw observation in (62 values, or
+59 for a policy trained with ``env.observe_motion=false``), the planner's 5 weights out.
 
     from sfw_rl.export import WeightPolicy
     policy = WeightPolicy("outputs/export/<run>/policy.json")      # the sidecar; the model file sits beside it
-    weights = policy(observation)                 # numpy [59] -> [5] or [B, 59] -> [B, 5], float32
+    weights = policy(observation)                 # numpy [N] -> [5] or [B, N] -> [B, 5], float32
     params = policy.params(weights)               # {"FollowPath.distance_weight": ..., ...} for nav2
 
 The sidecar (``policy.json``) names the model file and its format (``onnx``: onnxruntime; ``torchscript``:
@@ -76,7 +77,7 @@ class WeightPolicy:
             raise ExportError(f"{sidecar}: format: expected onnx or torchscript, got {self.format!r}")
 
     def __call__(self, observation: Any) -> np.ndarray:
-        """Weights [5] for one observation [59], or [B, 5] for a batch [B, 59]."""
+        """Weights [5] for one observation [N], or [B, 5] for a batch [B, N] (N from the sidecar: 62 or 59)."""
         x = np.asarray(observation, dtype=np.float32)
         single = x.ndim == 1
         x = np.ascontiguousarray(x.reshape(1, -1) if single else x)

@@ -15,16 +15,29 @@ from sfw_rl.config import LoggerConfig
 
 
 class RunLogger:
+    """Scalars of a run under ``run_dir/logs``: one CSV file per metric (``logger=csv``), a TensorBoard event
+    file (``logger=tensorboard``) or nothing (``logger=none``)."""
+
     def __init__(self, cfg: LoggerConfig, run_dir: Path):
         self.path = run_dir / "logs"
-        self._logger = None if cfg.backend == "none" else get_logger(cfg.backend, logger_name=str(self.path),
-                                                                       experiment_name="sfw_sac")
+        try:
+            self._logger = None if cfg.backend == "none" else get_logger(cfg.backend, logger_name=str(self.path),
+                                                                           experiment_name="sfw_sac")
+        except ImportError as err:  # a broken install: say which package, not TorchRL's import chain
+            raise RuntimeError(f"logger={cfg.backend}: {err}; install it with `pip install tensorboard` "
+                               f"(a dependency of sfw_rl) or run with logger=csv") from None
+        # TensorBoard's writer buffers events and flushes every 120 s, and nothing flushes it at exit: a short
+        # run's file stayed empty and a long run lost its last two minutes, so each log call flushes it
+        writer = getattr(self._logger, "experiment", None) if cfg.backend == "tensorboard" else None
+        self._flush = writer.flush if writer is not None else None
 
     def log(self, values: dict[str, float], step: int) -> None:
         if self._logger is None:
             return
         for k, v in values.items():
             self._logger.log_scalar(k, float(v), step=step)
+        if self._flush is not None:
+            self._flush()
 
 
 def make_logger(cfg: LoggerConfig, run_dir: Path) -> RunLogger:

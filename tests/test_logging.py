@@ -1,0 +1,62 @@
+"""The run logger's backends: what a run logs can be read back after its process has exited."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from sfw_rl.config import LoggerConfig
+from sfw_rl.runs import logging_utils
+from sfw_rl.runs.logging_utils import RunLogger
+
+# a run's logging, in a process of its own that then exits without closing anything (as a run that ends or is
+# stopped does): what is on disk afterwards is what a user gets
+LOG_AND_EXIT = """
+import sys
+from pathlib import Path
+from sfw_rl.config import LoggerConfig
+from sfw_rl.runs.logging_utils import RunLogger
+log = RunLogger(LoggerConfig(backend=sys.argv[1]), Path(sys.argv[2]))
+log.log({"eval/success": 0.25, "train/reward": -1.5}, step=256)
+log.log({"eval/success": 0.75, "train/reward": -0.5}, step=512)
+"""
+
+
+def log_in_subprocess(backend: str, run_dir: Path) -> None:
+    subprocess.run([sys.executable, "-c", LOG_AND_EXIT, backend, str(run_dir)], check=True, capture_output=True,
+                   timeout=300)
+
+
+def test_csv_logger_keeps_every_value(tmp_path):
+    log_in_subprocess("csv", tmp_path)
+    scalars = tmp_path / "logs" / "sfw_sac" / "scalars"
+    assert (scalars / "eval" / "success.csv").read_text().split() == ["256,0.25", "512,0.75"]
+    assert (scalars / "train" / "reward.csv").read_text().split() == ["256,-1.5", "512,-0.5"]
+
+
+def test_tensorboard_logger_flushes_before_the_process_exits(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    log_in_subprocess("tensorboard", tmp_path)
+    events = EventAccumulator(str(tmp_path / "logs" / "sfw_sac"))
+    events.Reload()
+    assert sorted(events.Tags()["scalars"]) == ["eval/success", "train/reward"]
+    assert [(e.step, e.value) for e in events.Scalars("eval/success")] == [(256, 0.25), (512, 0.75)]
+    assert [(e.step, e.value) for e in events.Scalars("train/reward")] == [(256, -1.5), (512, -0.5)]
+
+
+def test_no_logger_writes_nothing(tmp_path):
+    RunLogger(LoggerConfig(backend="none"), tmp_path).log({"eval/success": 1.0}, step=1)
+    assert not (tmp_path / "logs").exists()
+
+
+def test_a_missing_backend_package_is_one_clear_line(tmp_path, monkeypatch):
+    def broken(*args, **kwargs):
+        raise ImportError("torch.utils.tensorboard could not be imported")
+
+    monkeypatch.setattr(logging_utils, "get_logger", broken)
+    with pytest.raises(RuntimeError, match=r"^logger=tensorboard: .*pip install tensorboard.*logger=csv$"):
+        RunLogger(LoggerConfig(backend="tensorboard"), tmp_path)
