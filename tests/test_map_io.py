@@ -325,3 +325,76 @@ def test_a_placeholder_on_part_of_a_map_says_so(tmp_path, capsys):
     assert all(p[0] < 3.75 for p in (sc["robot"]["start"], sc["robot"]["goal"]))  # both in the larger room
     err = capsys.readouterr().err
     assert err.startswith("import-map: no --scenarios: one placeholder scenario 'traverse': Placeholder: the longest")
+
+
+def test_an_l_shaped_map_keeps_its_scenarios_off_the_unknown_corner(tmp_path):
+    """An L-shaped building whose missing corner is unknown space: the walls trace the L, and the corner inside
+    the bounds is free space to the walls alone, larger here than either arm. The placeholder and every
+    generated scenario must still start and end on the map's free cells, and the placeholder's share counts
+    only the building."""
+    img = np.full((200, 200), UNKNOWN, dtype=np.uint8)  # 10 x 10 m; row 0 is the top (y = 10 m)
+    img[0:200, 0:60] = OCCUPIED  # the L's vertical arm (x < 3 m), with walls
+    img[140:200, 0:200] = OCCUPIED  # its horizontal arm (y < 3 m)
+    img[3:197, 3:57] = FREE
+    img[143:197, 3:197] = FREE
+    path = _write_map(tmp_path, img)
+    out = tmp_path / "w.yaml"
+    assert main(["import-map", str(path), "--out", str(out)]) == 0
+    world = load_world(out)
+    occ = read_map(path)
+    from sfw_rl.worlds.mapio import free_cells
+
+    on_free = free_cells(occ)
+    (sc,) = world.scenarios.values()
+    assert on_free(np.array([sc.start[:2], sc.goal[:2]])).all(), (sc.start, sc.goal)
+    assert "It covers" not in sc.description  # nothing of the building is cut off
+    drawn = ScenarioGenerator(world, GeneratorConfig(holdout=[])).sample(16, seed=0)
+    ends = np.array([p for s in drawn for p in (s.start[:2], s.goal[:2])])
+    assert on_free(ends).all()
+
+
+def test_free_cells_follow_the_maps_origin_and_yaw():
+    """free_cells inverts the map's placement: a map rotated by 90 degrees about an offset origin."""
+    from sfw_rl.worlds.mapio import OccupancyMap, free_cells
+
+    free = np.zeros((4, 6), dtype=bool)  # 4 rows (y), 6 columns (x), row 0 the top
+    free[3, 0] = True  # the lower-left cell
+    free[0, 5] = True  # the upper-right cell
+    occ = OccupancyMap(free=free, occupied=~free, resolution=0.5, origin=(10.0, 20.0, math.pi / 2),
+                       source=Path("m.yaml"))
+    # rotated by +90 deg: map x runs along world +y, map y along world -x
+    pts = np.array([[10.0 - 0.25, 20.0 + 0.25],   # lower-left cell's centre
+                    [10.0 - 1.75, 20.0 + 2.75],   # upper-right cell's centre
+                    [10.0 - 0.25, 20.0 + 0.75],   # the cell right of the lower-left one: not free
+                    [10.0 + 0.25, 20.0 + 0.25]])  # off the map
+    assert on_list(free_cells(occ)(pts)) == [True, True, False, False]
+
+
+def on_list(a: np.ndarray) -> list[bool]:
+    return [bool(v) for v in a]
+
+
+def test_import_map_warns_of_a_walker_route_across_the_new_walls(tmp_path, capsys):
+    """Loading checks the robot's start and goal; a person walking through the pillar is said in warning lines
+    naming the world file and the scenario, and the world is still written."""
+    path = _write_map(tmp_path, _room_image())
+    scen = tmp_path / "scen.yaml"
+    scen.write_text(yaml.safe_dump({"scenarios": {"through_pillar": {
+        "robot": {"start": [0.8, 0.8, 0.0], "goal": [3.4, 0.8]},
+        "pedestrians": [{"start": [1.6, 1.9], "waypoints": [[2.8, 1.9]], "cyclic": False}]}}}))
+    out = tmp_path / "w.yaml"
+    assert main(["import-map", str(path), "--scenarios", str(scen), "--out", str(out)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    prefix = f"import-map: warning: {out}: scenarios.through_pillar: pedestrian 0: "
+    suffix = f" (`python -m sfw_rl.worlds check {out}` checks everything)"
+    assert all(line.startswith(prefix) and line.endswith(suffix) for line in err), err
+    assert f"{prefix}route crosses a wall{suffix}" in err
+    assert load_world(out).scenarios["through_pillar"].pedestrians
+
+
+def test_a_map_file_given_as_a_world_says_to_import_it(tmp_path):
+    path = _write_map(tmp_path, _room_image())
+    with pytest.raises(Exception, match=rf"^{re.escape(str(path))}: image: this is a ROS map_server map, not a world "
+                                        rf"file: make a world of it with `python -m sfw_rl.worlds import-map "
+                                        rf"{re.escape(str(path))} --out <world.yaml>`$"):
+        load_world(path)

@@ -14,7 +14,7 @@ from omegaconf import OmegaConf
 from sfw_rl.sim.maps import build_world_tensors
 from sfw_rl.sim.path import GridPlanner
 from sfw_rl.sim.simulator import Simulator
-from sfw_rl.sim.world import WORLDS_DIR, PedestrianSpec, Randomisation, load_world
+from sfw_rl.sim.world import WORLDS_DIR, PedestrianSpec, Randomisation, load_world, parse_world
 from sfw_rl.worlds import (
     PAPER_EPISODES,
     GeneratorConfig,
@@ -442,3 +442,74 @@ def test_list_and_errors(capsys):
     assert main(["show", "paper_train", "ep12"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and all(line.startswith("error: ") for line in err)
+
+
+def test_generator_draws_inside_the_building_its_scenarios_use():
+    """A closed square building in bounds four times its area: the ring between its outer wall and the bounds
+    is free space to the walls alone, and the largest part of the roadmap. The generator draws where the
+    world's own scenarios are, inside."""
+    world = parse_world({
+        "name": "building",
+        "bounds": [0.0, 0.0, 20.0, 20.0],
+        "walls": [{"points": [[5.0, 5.0], [15.0, 5.0], [15.0, 15.0], [5.0, 15.0]], "closed": True},
+                  {"points": [[10.0, 5.0], [10.0, 12.0]]}],  # a partition with a 3 m gap at the top
+        "scenarios": {"across": {"robot": {"start": [7.0, 7.0, 0.0], "goal": [13.0, 7.0]}}},
+    })
+    gen = ScenarioGenerator(world, GeneratorConfig(holdout=[]))
+    inside = (gen.roadmap.nodes > 5.0).all(1) & (gen.roadmap.nodes < 15.0).all(1)
+    assert inside.all() and len(gen.roadmap.nodes) > 100
+    for s in gen.sample(8, seed=0):
+        for p in (s.start[:2], s.goal[:2]):
+            assert 5.0 < p[0] < 15.0 and 5.0 < p[1] < 15.0, (s.name, p)
+
+
+def test_scenario_anchors_see_past_no_wall():
+    """A start 0.3 m from a thin wall marks the nearest node on its own side, not the nearer one across."""
+    from sfw_rl.worlds.generator import near_visible_nodes
+
+    world = parse_world({"name": "w", "bounds": [0.0, 0.0, 4.0, 2.0], "walls": [{"points": [[2.0, 0.0], [2.0, 2.0]]}],
+                         "scenarios": {"s": {"robot": {"start": [1.0, 1.0, 0.0], "goal": [3.0, 1.0]}}}})
+    nodes = np.array([[2.1, 1.0], [1.5, 1.0], [0.5, 1.0], [5.0, 5.0]])
+    mark = near_visible_nodes(world, np.array([[1.9, 1.0]]))
+    assert mark(nodes).tolist() == [False, True, False, False]
+    far = near_visible_nodes(world, np.array([[1.9, 1.0]]), radius=0.2)  # nothing visible within 0.2 m
+    assert not mark(nodes[:1]).any() and not far(nodes).any()
+
+
+def test_check_reports_a_start_outside_the_building_and_walls_beyond_the_bounds(tmp_path, capsys):
+    """A robot start between the building's outer wall and the bounds has no path to its goal: one line, and
+    the other scenario's people are still rolled out (the simulator cannot set the first one up). Walls and
+    obstacles beyond the bounds are a line each too."""
+    building = {"name": "b", "bounds": [-2, -2, 10, 8],
+                "walls": [{"points": [[0, 0], [8, 0], [8, 6], [0, 6]], "closed": True},
+                          {"points": [[9, -3], [9, 3]]}],  # runs out of the bounds at y = -3
+                "obstacles": [{"circle": {"center": [9.5, 7.5], "radius": 0.8}}],
+                "scenarios": {
+                    "outside": {"robot": {"start": [-1.5, 3.0, 0.0], "goal": [6.0, 3.0]}},
+                    "through": {"robot": {"start": [1.0, 1.0, 0.0], "goal": [7.0, 5.0]},
+                                "pedestrians": [{"start": [4.0, 1.0], "waypoints": [[4.0, 7.2]], "cyclic": False}]}}}
+    (tmp_path / "b.yaml").write_text(yaml.safe_dump(building))
+    assert main(["check", "--no-generator", "--seconds", "12", str(tmp_path / "b.yaml")]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "b: 6 problems", out
+    assert "  outside: global path: no collision-free path from (-1.5, 3.0) to (6.0, 3.0)" in out
+    assert "  through: pedestrian 0: route crosses a wall" in out
+    assert any(line.startswith("  through p0: stuck at (4.0, 5.36) after 12 s") for line in out), out  # rolled out
+    assert ("  bounds: 1 wall or box corner(s) lie outside the bounds [-2, -2, 10, 8], e.g. (9, -3): the bounds "
+            "cut the layout") in out
+    assert "  bounds: 1 circle(s) reach outside the bounds, e.g. centre (9.5, 7.5) radius 0.8" in out
+
+
+def test_check_reports_a_roadmap_split_by_a_narrow_door(capsys, tmp_path):
+    """Two rooms joined by a 1.0 m door, which the robot passes but the roadmap's 0.6 m clearance does not:
+    generated scenarios never cross it, and check says so with the setting that changes it."""
+    rooms = {"name": "two_rooms", "bounds": [0, 0, 12, 6],
+             "walls": [{"points": [[0, 0], [12, 0], [12, 6], [0, 6]], "closed": True},
+                       {"points": [[6, 0], [6, 2.5]]}, {"points": [[6, 3.5], [6, 6]]}],
+             "scenarios": {"door": {"robot": {"start": [2.0, 3.0, 0.0], "goal": [10.0, 3.0]}}}}
+    (tmp_path / "two_rooms.yaml").write_text(yaml.safe_dump(rooms))
+    assert main(["check", "--seconds", "1", str(tmp_path / "two_rooms.yaml")]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "two_rooms: 1 problem"
+    assert out[1].startswith("  scenario generator: draws in 50% of the free space the world's scenarios use: openings "
+                             "narrower than 1.2 m (2 x scenario.generator.node_clearance) part it"), out

@@ -352,6 +352,9 @@ def parse_world(data: Any, source: str = "<world>", robot_radius: float = DEFAUL
     ctx = _Ctx(source)
     if not isinstance(data, dict):
         raise ctx.fail("<top>", "expected a mapping at the top level")
+    if "image" in data and "resolution" in data and "walls" not in data:
+        raise ctx.fail("image", "this is a ROS map_server map, not a world file: make a world of it with "
+                                f"`python -m sfw_rl.worlds import-map {source} --out <world.yaml>`")
     ctx.check_keys(data, {"name", "description", "bounds", "walls", "obstacles", "scenarios"}, "")
     name = ctx.require(data, "name", "")
     if not isinstance(name, str) or not name:

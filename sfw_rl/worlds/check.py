@@ -17,14 +17,16 @@ ones the test suite applies to the repository's worlds:
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Sequence
 
+import numpy as np
 import torch
 
 from sfw_rl.sim.config import PeopleConfig, SimConfig
 from sfw_rl.sim.geometry import crosses_segments
 from sfw_rl.sim.maps import build_world_tensors
-from sfw_rl.sim.path import GridPlanner
+from sfw_rl.sim.path import GridPlanner, PathError
 from sfw_rl.sim.simulator import Simulator
 from sfw_rl.sim.world import DEFAULT_ROBOT_RADIUS, Scenario, World
 
@@ -116,15 +118,68 @@ def scenario_warnings(world: World, scenarios: Sequence[Scenario],
     return [f"{where}: scenarios.{name}: {p}" for name, p in _validation_problems(world, own, robot_radius)]
 
 
+def _rollout_problems(world: World, scenarios: Sequence[Scenario], seconds: float) -> list[str]:
+    """:func:`route_problems` of the scenarios the simulator can set up: one without a global path for the
+    robot (already reported by the validation) cannot be rolled out, and must not hide the others'."""
+    try:
+        return route_problems(world, scenarios, seconds)
+    except PathError:
+        problems: list[str] = []
+        for s in scenarios:
+            with contextlib.suppress(PathError):
+                problems += route_problems(world, [s], seconds)
+        return problems
+
+
+def bounds_problems(world: World) -> list[str]:
+    """Walls and obstacles that reach beyond the bounds: the robot and the people never get there (leaving
+    the bounds counts as a collision), so the bounds are probably too small."""
+    x0, y0, x1, y1 = world.bounds
+    ends = np.concatenate((world.segments[:, :2], world.segments[:, 2:], world.boxes.reshape(-1, 2)))
+    circles = world.circles
+    outside = ~world.inside_bounds(ends)
+    problems = []
+    if outside.any():
+        x, y = ends[int(np.flatnonzero(outside)[0])]
+        problems.append(f"bounds: {int(outside.sum())} wall or box corner(s) lie outside the bounds "
+                        f"[{x0:g}, {y0:g}, {x1:g}, {y1:g}], e.g. ({x:g}, {y:g}): the bounds cut the layout")
+    if len(circles):
+        out = ((circles[:, 0] - circles[:, 2] < x0) | (circles[:, 0] + circles[:, 2] > x1)
+               | (circles[:, 1] - circles[:, 2] < y0) | (circles[:, 1] + circles[:, 2] > y1))
+        if out.any():
+            cx, cy, r = circles[int(np.flatnonzero(out)[0])]
+            problems.append(f"bounds: {int(out.sum())} circle(s) reach outside the bounds, e.g. centre "
+                            f"({cx:g}, {cy:g}) radius {r:g}")
+    return problems
+
+
+SPLIT_SHARE = 0.9  # below this share of the free space its scenarios use, a split roadmap is reported
+
+
+def split_roadmap_problems(gen: ScenarioGenerator) -> list[str]:
+    """A roadmap that openings too narrow for its clearance part from free space the world's own scenarios
+    use: generated scenarios (``scenario=layout``) then never pass those openings."""
+    rm, cfg = gen.roadmap, gen.cfg
+    share = len(rm.nodes) / (len(rm.nodes) + rm.cut_off)
+    if share >= SPLIT_SHARE:
+        return []
+    return [f"scenario generator: draws in {100 * share:.0f}% of the free space the world's scenarios use: "
+            f"openings narrower than {2 * cfg.node_clearance:g} m (2 x scenario.generator.node_clearance) part "
+            f"it; a lower node_clearance (above the robot radius, {gen.robot_radius:g} m) joins narrower ones"]
+
+
 def check_world(world: World, seconds: float = 30.0, generator: bool = True,
                 robot_radius: float = DEFAULT_ROBOT_RADIUS) -> list[str]:
     """Every problem of ``world``'s scenarios (module docstring), one line each; empty when it is fine."""
     scenarios = list(world.scenarios.values())
     problems = [f"{name}: {p}" for name, p in _validation_problems(world, scenarios, robot_radius)]
-    problems += route_problems(world, scenarios, seconds)
+    problems += _rollout_problems(world, scenarios, seconds)
+    problems += bounds_problems(world)
     if generator:
         try:
-            ScenarioGenerator(world, GeneratorConfig(holdout=[]), robot_radius).sample(4, seed=1)
+            gen = ScenarioGenerator(world, GeneratorConfig(holdout=[]), robot_radius)
+            gen.sample(4, seed=1)
+            problems += split_roadmap_problems(gen)
         except ValueError as e:
             problems.append(f"scenario generator: {e}")
     return problems

@@ -22,7 +22,7 @@ import functools
 import math
 import multiprocessing as mp
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from typing import Any
@@ -313,9 +313,48 @@ class _Roadmap:
         return self.nodes[out]
 
 
-def _build_roadmap(world: World, spacing: float, clearance: float) -> _Roadmap:
+def near_visible_nodes(world: World, points: np.ndarray, radius: float = 3.0, k: int = 8
+                       ) -> Callable[[np.ndarray], np.ndarray]:
+    """A marker for :func:`_build_roadmap`'s ``anchored``: each of ``points`` [A,2] marks the nearest of its
+    ``k`` nearest nodes within ``radius`` that it sees without crossing a wall (none if none does)."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+
+    def mark(nodes: np.ndarray) -> np.ndarray:
+        marked = np.zeros(len(nodes), dtype=bool)
+        if not len(points) or not len(nodes):
+            return marked
+        d = np.hypot(points[:, None, 0] - nodes[None, :, 0], points[:, None, 1] - nodes[None, :, 1])  # [A,N]
+        near = np.argsort(d, axis=1, kind="stable")[:, :min(k, len(nodes))]  # [A,k], nearest first
+        ends = nodes[near]
+        starts = np.repeat(points[:, None], ends.shape[1], 1)
+        blocked = crosses_segments(torch.as_tensor(starts), torch.as_tensor(ends),
+                                   torch.as_tensor(world.segments)).numpy()
+        usable = ~blocked & (np.take_along_axis(d, near, 1) <= radius)
+        first = usable.argmax(1)
+        hit = usable[np.arange(len(points)), first]
+        marked[near[np.arange(len(points)), first][hit]] = True
+        return marked
+
+    return mark
+
+
+def scenario_anchors(world: World) -> Callable[[np.ndarray], np.ndarray]:
+    """The nodes next to the robot's starts and goals of the world's own scenarios (see :func:`_build_roadmap`)."""
+    points = [p for s in world.scenarios.values() for p in (s.start[:2], s.goal[:2])]
+    return near_visible_nodes(world, np.asarray(points, dtype=np.float64))
+
+
+def _build_roadmap(world: World, spacing: float, clearance: float,
+                   anchored: Callable[[np.ndarray], np.ndarray] | None = None) -> _Roadmap:
     """Nodes and straight edges that keep ``clearance`` from walls, outside solid obstacles; the largest
     connected part (inside a large box, which is not free space, would otherwise be the largest).
+
+    ``anchored`` marks the nodes [N,2] -> bool [N] that lie where the world is meant to be used (the
+    generator: next to its own scenarios' starts and goals; an imported map: on its free cells); then the part
+    kept is the largest that holds a marked node. Walls alone do not say which side of them is the building:
+    the space between a closed outer wall and the bounds, or the unknown cells around an imported map, is free
+    to the roadmap, and it can be the largest part. ``cut_off`` counts the nodes of the other parts that hold
+    a marked node (all other parts without ``anchored``): free space that narrow passages part from the kept one.
 
     One all-pairs table (Floyd-Warshall, once per world) preselects goals whose path length is in range
     before the costlier A* confirms the pair, and gives walking routes for people beyond the robot's goal or
@@ -368,14 +407,21 @@ def _build_roadmap(world: World, spacing: float, clearance: float) -> _Roadmap:
     dist[np.nonzero(has)[0], neighbours[has]] = weights[has]
     for k in range(n):
         np.minimum(dist, dist[:, k, None] + dist[k], out=dist)
-    # keep the largest connected part: nodes in closed-off pockets of the map are unreachable
+    # keep the largest connected part (of those with a marked node): nodes in closed-off pockets are unreachable
     reach = np.isfinite(dist)
-    keep = np.flatnonzero(reach[int(reach.sum(1).argmax())])
+    size = reach.sum(1)
+    held = np.ones(n, dtype=bool)  # nodes whose part holds a marked node
+    if anchored is not None:
+        marked = anchored(nodes)
+        if marked.any():
+            held = reach[marked].any(0)
+            size = np.where(held, size, -1)
+    keep = np.flatnonzero(reach[int(size.argmax())])
     remap = -np.ones(n + 1, dtype=np.int64)  # index -1 (no edge) maps to remap[-1] = -1
     remap[keep] = np.arange(len(keep))
     sub = neighbours[keep]
     return _Roadmap(nodes[keep], remap[sub], np.where(remap[sub] >= 0, weights[keep], np.inf),
-                    dist[np.ix_(keep, keep)], cut_off=n - len(keep))
+                    dist[np.ix_(keep, keep)], cut_off=int(held.sum()) - len(keep))
 
 
 # ------------------------------------------------------------------------------------------ generator
@@ -400,7 +446,8 @@ class ScenarioGenerator:
         self.planner = planner or GridPlanner(wt, robot_radius, self.cfg.planner_resolution)
         key = ("roadmap", self.cfg.node_spacing, self.cfg.node_clearance)
         if key not in world._cache:
-            world._cache[key] = _build_roadmap(world, self.cfg.node_spacing, self.cfg.node_clearance)
+            world._cache[key] = _build_roadmap(world, self.cfg.node_spacing, self.cfg.node_clearance,
+                                               scenario_anchors(world))
         self.roadmap: _Roadmap = world._cache[key]
         if len(self.roadmap.nodes) < 2:
             raise ValueError(f"{world.name}: too little free space for a roadmap")

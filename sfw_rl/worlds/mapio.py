@@ -29,13 +29,14 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from sfw_rl.sim.world import DEFAULT_ROBOT_RADIUS, World, WorldError, parse_world, yaml_failure
+from sfw_rl.sim.world import DEFAULT_ROBOT_RADIUS, World, WorldError, load_world, parse_world, yaml_failure
 
 MAP_FIELDS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode")
 FREE, OCCUPIED, UNKNOWN = 254, 0, 205  # map_saver's trinary pixel values
@@ -315,13 +316,35 @@ def _bounds(free: np.ndarray, resolution: float, origin: tuple[float, float, flo
     return [round(float(v), 3) for v in (wx.min(), wy.min(), wx.max(), wy.max())]
 
 
-def placeholder_scenario(world: World, robot_radius: float = DEFAULT_ROBOT_RADIUS) -> dict:
+def free_cells(occ: OccupancyMap) -> Callable[[np.ndarray], np.ndarray]:
+    """Whether points [N,2] (map frame, metres) lie on free cells of ``occ``: the roadmap's marker of where an
+    imported world is meant to be used (its walls trace the free cells, and the unknown or occupied cells
+    outside or inside them are free space to the walls alone)."""
+    ox, oy, yaw = occ.origin
+    c, s = math.cos(yaw), math.sin(yaw)
+    h, w = occ.shape
+
+    def mark(xy: np.ndarray) -> np.ndarray:
+        dx, dy = xy[:, 0] - ox, xy[:, 1] - oy
+        col = np.floor((c * dx + s * dy) / occ.resolution).astype(np.int64)
+        row = h - 1 - np.floor((-s * dx + c * dy) / occ.resolution).astype(np.int64)  # row 0 = the top row
+        inside = (row >= 0) & (row < h) & (col >= 0) & (col < w)
+        out = np.zeros(len(xy), dtype=bool)
+        out[inside] = occ.free[row[inside], col[inside]]
+        return out
+
+    return mark
+
+
+def placeholder_scenario(world: World, robot_radius: float = DEFAULT_ROBOT_RADIUS,
+                         anchored: Callable[[np.ndarray], np.ndarray] | None = None) -> dict:
     """A people-free scenario along the longest route of the world's roadmap (start and goal in the
-    largest free region, 0.6 m from walls), so that an imported map loads and runs straight away."""
+    largest free region, 0.6 m from walls), so that an imported map loads and runs straight away.
+    ``anchored``: where the world is meant to be used (:func:`free_cells` of the map it came from)."""
     from .generator import _build_roadmap
 
     clearance = max(0.6, robot_radius + 0.2)
-    rm = _build_roadmap(world, 0.5, clearance)
+    rm = _build_roadmap(world, 0.5, clearance, anchored)
     if len(rm.nodes) < 2:
         raise WorldError(f"{world.name}: too little free space for a robot of radius {robot_radius} m")
     d = np.where(np.isfinite(rm.dist), rm.dist, -1.0)
@@ -358,7 +381,7 @@ def map_to_world(occ: OccupancyMap, name: str, tolerance: float = 1.0, min_free_
                             "scenarios": {"_": {"robot": {"start": [bounds[0], bounds[1], 0.0],
                                                           "goal": [bounds[0], bounds[1]]}}}},
                            source=str(occ.source), robot_radius=0.0)
-        scenarios = {"traverse": placeholder_scenario(bare, robot_radius)}
+        scenarios = {"traverse": placeholder_scenario(bare, robot_radius, free_cells(occ))}
     data = {
         "name": name,
         "description": f"Imported from {occ.source.name} ({occ.shape[1]} x {occ.shape[0]} cells of "
@@ -422,6 +445,13 @@ def import_map(map_yaml: str | Path, out: str | Path, name: str | None = None, t
     if scen is None:  # what was put in instead, so a placeholder on part of the map does not go unnoticed
         (name_, sc), = data["scenarios"].items()
         print(f"import-map: no --scenarios: one placeholder scenario {name_!r}: {sc['description']}", file=sys.stderr)
+    else:  # loading checked the robots' starts and goals; the people's routes against the new walls are said here
+        from .check import scenario_warnings
+
+        world = load_world(out, robot_radius=robot_radius)
+        for line in scenario_warnings(world, list(world.scenarios.values()), robot_radius):
+            print(f"import-map: warning: {line} (`python -m sfw_rl.worlds check {out}` checks everything)",
+                  file=sys.stderr)
     return out
 
 
