@@ -58,5 +58,5 @@ def test_a_missing_backend_package_is_one_clear_line(tmp_path, monkeypatch):
         raise ImportError("torch.utils.tensorboard could not be imported")
 
     monkeypatch.setattr(logging_utils, "get_logger", broken)
-    with pytest.raises(RuntimeError, match=r"^logger=tensorboard: .*pip install tensorboard.*logger=csv$"):
+    with pytest.raises(RuntimeError, match=r"^logger=tensorboard: .*`pip install tensorboard`.*logger=csv$"):
         RunLogger(LoggerConfig(backend="tensorboard"), tmp_path)

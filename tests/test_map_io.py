@@ -329,14 +329,15 @@ def test_a_placeholder_on_part_of_a_map_says_so(tmp_path, capsys):
 
 def test_an_l_shaped_map_keeps_its_scenarios_off_the_unknown_corner(tmp_path):
     """An L-shaped building whose missing corner is unknown space: the walls trace the L, and the corner inside
-    the bounds is free space to the walls alone, larger here than either arm. The placeholder and every
-    generated scenario must still start and end on the map's free cells, and the placeholder's share counts
-    only the building."""
+    the bounds is free space to the walls alone, larger here than either arm, and a speck of free cells lies
+    out there. The placeholder and every generated scenario must still start and end in the L, and the
+    placeholder's share counts only the building."""
     img = np.full((200, 200), UNKNOWN, dtype=np.uint8)  # 10 x 10 m; row 0 is the top (y = 10 m)
     img[0:200, 0:60] = OCCUPIED  # the L's vertical arm (x < 3 m), with walls
     img[140:200, 0:200] = OCCUPIED  # its horizontal arm (y < 3 m)
     img[3:197, 3:57] = FREE
     img[143:197, 3:197] = FREE
+    img[20:32, 150:162] = FREE  # a 0.6 m speck of free cells out in the unknown corner (a ray through glass)
     path = _write_map(tmp_path, img)
     out = tmp_path / "w.yaml"
     assert main(["import-map", str(path), "--out", str(out)]) == 0
@@ -345,12 +346,14 @@ def test_an_l_shaped_map_keeps_its_scenarios_off_the_unknown_corner(tmp_path):
     from sfw_rl.worlds.mapio import free_cells
 
     on_free = free_cells(occ)
+    def in_the_l(xy: np.ndarray) -> bool:
+        return bool(on_free(xy).all() and ((xy[:, 0] < 3.0) | (xy[:, 1] < 3.0)).all())
+
     (sc,) = world.scenarios.values()
-    assert on_free(np.array([sc.start[:2], sc.goal[:2]])).all(), (sc.start, sc.goal)
+    assert in_the_l(np.array([sc.start[:2], sc.goal[:2]])), (sc.start, sc.goal)
     assert "It covers" not in sc.description  # nothing of the building is cut off
     drawn = ScenarioGenerator(world, GeneratorConfig(holdout=[])).sample(16, seed=0)
-    ends = np.array([p for s in drawn for p in (s.start[:2], s.goal[:2])])
-    assert on_free(ends).all()
+    assert in_the_l(np.array([p for s in drawn for p in (s.start[:2], s.goal[:2])]))
 
 
 def test_free_cells_follow_the_maps_origin_and_yaw():

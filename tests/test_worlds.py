@@ -464,16 +464,43 @@ def test_generator_draws_inside_the_building_its_scenarios_use():
 
 
 def test_scenario_anchors_see_past_no_wall():
-    """A start 0.3 m from a thin wall marks the nearest node on its own side, not the nearer one across."""
+    """A start 0.1 m from a thin wall marks the nearest node on its own side, however many nodes lie nearer
+    across the wall; a point that sees no node marks nothing."""
     from sfw_rl.worlds.generator import near_visible_nodes
 
-    world = parse_world({"name": "w", "bounds": [0.0, 0.0, 4.0, 2.0], "walls": [{"points": [[2.0, 0.0], [2.0, 2.0]]}],
+    world = parse_world({"name": "w", "bounds": [0.0, 0.0, 20.0, 2.0],
+                         "walls": [{"points": [[2.0, 0.0], [2.0, 2.0]]}, {"points": [[10.0, 0.0], [10.0, 2.0]]}],
                          "scenarios": {"s": {"robot": {"start": [1.0, 1.0, 0.0], "goal": [3.0, 1.0]}}}})
-    nodes = np.array([[2.1, 1.0], [1.5, 1.0], [0.5, 1.0], [5.0, 5.0]])
-    mark = near_visible_nodes(world, np.array([[1.9, 1.0]]))
-    assert mark(nodes).tolist() == [False, True, False, False]
-    far = near_visible_nodes(world, np.array([[1.9, 1.0]]), radius=0.2)  # nothing visible within 0.2 m
-    assert not mark(nodes[:1]).any() and not far(nodes).any()
+    across = np.stack((np.linspace(2.1, 9.9, 100), np.full(100, 1.0)), 1)  # 100 nodes beyond the wall at x = 2
+    nodes = np.concatenate((across, [[0.5, 1.0], [-0.5, 1.0], [12.0, 1.0]]))
+    marked = near_visible_nodes(world, np.array([[1.9, 1.0]]))(nodes)
+    assert np.flatnonzero(marked).tolist() == [100]  # (0.5, 1): 1.4 m off, behind 100 nearer nodes
+    walled_in = near_visible_nodes(world, np.array([[1.9, 1.0]]))(nodes[[0, 1, 102]])  # all across a wall
+    assert not walled_in.any()
+
+
+def test_roadmap_part_with_most_marks_wins_and_no_mark_keeps_the_largest():
+    """Two rooms, the left one larger: marks in both keep the part with more of them; no marks at all keep
+    the largest part, with every other part counted as cut off."""
+    from sfw_rl.worlds.generator import _build_roadmap
+
+    world = parse_world({"name": "w", "bounds": [0.0, 0.0, 12.0, 4.0],
+                         "walls": [{"points": [[0, 0], [12, 0], [12, 4], [0, 4]], "closed": True},
+                                   {"points": [[8.0, 0.0], [8.0, 4.0]]}],
+                         "scenarios": {"s": {"robot": {"start": [1.0, 1.0, 0.0], "goal": [3.0, 1.0]}}}})
+    def marks(xs):
+        return lambda nodes: np.isin(np.round(nodes[:, 0], 2), xs) & (np.round(nodes[:, 1], 2) == 1.75)
+
+    largest = _build_roadmap(world, 0.5, 0.6)
+    assert (largest.nodes[:, 0] < 8).all() and largest.cut_off > 0
+    none = _build_roadmap(world, 0.5, 0.6, lambda nodes: np.zeros(len(nodes), dtype=bool))
+    assert np.array_equal(none.nodes, largest.nodes) and none.cut_off == largest.cut_off
+    right = _build_roadmap(world, 0.5, 0.6, marks([1.25, 9.25, 9.75, 10.25]))  # 1 mark left, 3 right
+    assert (right.nodes[:, 0] > 8).all() and right.cut_off == len(largest.nodes)
+    left = _build_roadmap(world, 0.5, 0.6, marks([9.25]))
+    assert (left.nodes[:, 0] > 8).all() and left.cut_off == 0  # only the right room is marked
+    tie = _build_roadmap(world, 0.5, 0.6, marks([1.25, 9.25]))
+    assert np.array_equal(tie.nodes, largest.nodes)
 
 
 def test_check_reports_a_start_outside_the_building_and_walls_beyond_the_bounds(tmp_path, capsys):
@@ -511,5 +538,6 @@ def test_check_reports_a_roadmap_split_by_a_narrow_door(capsys, tmp_path):
     assert main(["check", "--seconds", "1", str(tmp_path / "two_rooms.yaml")]) == 1
     out = capsys.readouterr().out.splitlines()
     assert out[0] == "two_rooms: 1 problem"
-    assert out[1].startswith("  scenario generator: draws in 50% of the free space the world's scenarios use: openings "
-                             "narrower than 1.2 m (2 x scenario.generator.node_clearance) part it"), out
+    assert out[1].startswith("  scenario generator: draws in 50% of the free space the world's scenarios use: its "
+                             "roadmap does not join the rest, through openings narrower than 1.2 m "
+                             "(2 x scenario.generator.node_clearance"), out

@@ -24,8 +24,8 @@ class RunLogger:
             self._logger = None if cfg.backend == "none" else get_logger(cfg.backend, logger_name=str(self.path),
                                                                            experiment_name="sfw_sac")
         except ImportError as err:  # a broken install: say which package, not TorchRL's import chain
-            raise RuntimeError(f"logger={cfg.backend}: {err}; install it with `pip install tensorboard` "
-                               f"(a dependency of sfw_rl) or run with logger=csv") from None
+            raise RuntimeError(f"logger={cfg.backend}: {err}; install the backend's package (`pip install "
+                               f"{cfg.backend}`; sfw_rl's install brings tensorboard) or run with logger=csv") from None
         # TensorBoard's writer buffers events and flushes every 120 s, and nothing flushes it at exit: a short
         # run's file stayed empty and a long run lost its last two minutes, so each log call flushes it
         writer = getattr(self._logger, "experiment", None) if cfg.backend == "tensorboard" else None

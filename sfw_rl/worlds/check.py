@@ -17,7 +17,6 @@ ones the test suite applies to the repository's worlds:
 
 from __future__ import annotations
 
-import contextlib
 from collections.abc import Sequence
 
 import numpy as np
@@ -118,16 +117,21 @@ def scenario_warnings(world: World, scenarios: Sequence[Scenario],
     return [f"{where}: scenarios.{name}: {p}" for name, p in _validation_problems(world, own, robot_radius)]
 
 
-def _rollout_problems(world: World, scenarios: Sequence[Scenario], seconds: float) -> list[str]:
-    """:func:`route_problems` of the scenarios the simulator can set up: one without a global path for the
-    robot (already reported by the validation) cannot be rolled out, and must not hide the others'."""
+def _rollout_problems(world: World, scenarios: Sequence[Scenario], seconds: float,
+                      no_path: set[str]) -> list[str]:
+    """:func:`route_problems` of the scenarios the simulator can set up. Those the validation found without a
+    global path (``no_path``) cannot be rolled out and must not hide the others'; one that fails only as
+    randomised at a reset (a jittered start or goal) is said, and the rest still rolled out."""
+    scenarios = [s for s in scenarios if s.name not in no_path]
     try:
         return route_problems(world, scenarios, seconds)
     except PathError:
         problems: list[str] = []
         for s in scenarios:
-            with contextlib.suppress(PathError):
+            try:
                 problems += route_problems(world, [s], seconds)
+            except PathError as e:
+                problems.append(f"{s.name}: cannot be set up as randomised at a reset: {e}")
         return problems
 
 
@@ -135,7 +139,7 @@ def bounds_problems(world: World) -> list[str]:
     """Walls and obstacles that reach beyond the bounds: the robot and the people never get there (leaving
     the bounds counts as a collision), so the bounds are probably too small."""
     x0, y0, x1, y1 = world.bounds
-    ends = np.concatenate((world.segments[:, :2], world.segments[:, 2:], world.boxes.reshape(-1, 2)))
+    ends = np.unique(np.concatenate((world.segments[:, :2], world.segments[:, 2:])), axis=0)  # boxes' edges too
     circles = world.circles
     outside = ~world.inside_bounds(ends)
     problems = []
@@ -153,6 +157,7 @@ def bounds_problems(world: World) -> list[str]:
     return problems
 
 
+PATH_PROBLEM = "global path: "  # how a PathError's message starts (sfw_rl.sim.path): no path for the robot
 SPLIT_SHARE = 0.9  # below this share of the free space its scenarios use, a split roadmap is reported
 
 
@@ -164,16 +169,19 @@ def split_roadmap_problems(gen: ScenarioGenerator) -> list[str]:
     if share >= SPLIT_SHARE:
         return []
     return [f"scenario generator: draws in {100 * share:.0f}% of the free space the world's scenarios use: "
-            f"openings narrower than {2 * cfg.node_clearance:g} m (2 x scenario.generator.node_clearance) part "
-            f"it; a lower node_clearance (above the robot radius, {gen.robot_radius:g} m) joins narrower ones"]
+            f"its roadmap does not join the rest, through openings narrower than {2 * cfg.node_clearance:g} m "
+            f"(2 x scenario.generator.node_clearance; a lower one, above the robot radius of {gen.robot_radius:g} "
+            f"m, joins narrower ones) or because the scenarios lie in separate areas"]
 
 
 def check_world(world: World, seconds: float = 30.0, generator: bool = True,
                 robot_radius: float = DEFAULT_ROBOT_RADIUS) -> list[str]:
     """Every problem of ``world``'s scenarios (module docstring), one line each; empty when it is fine."""
     scenarios = list(world.scenarios.values())
-    problems = [f"{name}: {p}" for name, p in _validation_problems(world, scenarios, robot_radius)]
-    problems += _rollout_problems(world, scenarios, seconds)
+    found = _validation_problems(world, scenarios, robot_radius)
+    problems = [f"{name}: {p}" for name, p in found]
+    no_path = {name for name, p in found if p.startswith(PATH_PROBLEM)}
+    problems += _rollout_problems(world, scenarios, seconds, no_path)
     problems += bounds_problems(world)
     if generator:
         try:

@@ -300,7 +300,7 @@ class _Roadmap:
     neighbours: np.ndarray  # [N,8] node indices, -1 where there is no edge
     weights: np.ndarray  # [N,8] edge lengths (inf where there is no edge)
     dist: np.ndarray  # [N,N] shortest path length over the roadmap
-    cut_off: int = 0  # nodes left out: free space the largest connected part does not reach
+    cut_off: int = 0  # nodes of the other parts that are meant to be used (_build_roadmap): cut off by narrow openings
 
     def route(self, i: int, j: int) -> np.ndarray:
         """Nodes of a shortest path from ``i`` to ``j`` (descending the distance table)."""
@@ -313,26 +313,33 @@ class _Roadmap:
         return self.nodes[out]
 
 
-def near_visible_nodes(world: World, points: np.ndarray, radius: float = 3.0, k: int = 8
-                       ) -> Callable[[np.ndarray], np.ndarray]:
-    """A marker for :func:`_build_roadmap`'s ``anchored``: each of ``points`` [A,2] marks the nearest of its
-    ``k`` nearest nodes within ``radius`` that it sees without crossing a wall (none if none does)."""
+_VISIBILITY_CHUNK = 64  # nodes tested per point and round, nearest first
+
+
+def near_visible_nodes(world: World, points: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """A marker for :func:`_build_roadmap`'s ``anchored``: each of ``points`` [A,2] marks the nearest node it
+    sees without crossing a wall, however far (none if it sees none). Nodes are tested nearest first, a chunk
+    at a time, so a point by a thin wall looks past the nodes behind it without testing every node."""
     points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    segments = torch.as_tensor(world.segments)
 
     def mark(nodes: np.ndarray) -> np.ndarray:
         marked = np.zeros(len(nodes), dtype=bool)
         if not len(points) or not len(nodes):
             return marked
         d = np.hypot(points[:, None, 0] - nodes[None, :, 0], points[:, None, 1] - nodes[None, :, 1])  # [A,N]
-        near = np.argsort(d, axis=1, kind="stable")[:, :min(k, len(nodes))]  # [A,k], nearest first
-        ends = nodes[near]
-        starts = np.repeat(points[:, None], ends.shape[1], 1)
-        blocked = crosses_segments(torch.as_tensor(starts), torch.as_tensor(ends),
-                                   torch.as_tensor(world.segments)).numpy()
-        usable = ~blocked & (np.take_along_axis(d, near, 1) <= radius)
-        first = usable.argmax(1)
-        hit = usable[np.arange(len(points)), first]
-        marked[near[np.arange(len(points)), first][hit]] = True
+        order = np.argsort(d, axis=1, kind="stable")
+        open_ = np.arange(len(points))  # points that have not found their node yet
+        for lo in range(0, len(nodes), _VISIBILITY_CHUNK):
+            near = order[open_, lo:lo + _VISIBILITY_CHUNK]  # [a,c], nearest first
+            starts = np.repeat(points[open_, None], near.shape[1], 1)
+            seen = ~crosses_segments(torch.as_tensor(starts), torch.as_tensor(nodes[near]), segments).numpy()
+            found = seen.any(1)
+            hits = near[found]
+            marked[hits[np.arange(len(hits)), seen[found].argmax(1)]] = True
+            open_ = open_[~found]
+            if not len(open_):
+                break
         return marked
 
     return mark
@@ -351,10 +358,10 @@ def _build_roadmap(world: World, spacing: float, clearance: float,
 
     ``anchored`` marks the nodes [N,2] -> bool [N] that lie where the world is meant to be used (the
     generator: next to its own scenarios' starts and goals; an imported map: on its free cells); then the part
-    kept is the largest that holds a marked node. Walls alone do not say which side of them is the building:
-    the space between a closed outer wall and the bounds, or the unknown cells around an imported map, is free
-    to the roadmap, and it can be the largest part. ``cut_off`` counts the nodes of the other parts that hold
-    a marked node (all other parts without ``anchored``): free space that narrow passages part from the kept one.
+    kept is the one with the most marked nodes (the larger on a tie). Walls alone do not say which side of
+    them is the building: the space between a closed outer wall and the bounds, or the unknown cells around
+    an imported map, is free to the roadmap, and it can be the largest part. ``cut_off`` counts the nodes of
+    the other parts that hold a marked node (all other parts without ``anchored``, or when nothing is marked).
 
     One all-pairs table (Floyd-Warshall, once per world) preselects goals whose path length is in range
     before the costlier A* confirms the pair, and gives walking routes for people beyond the robot's goal or
@@ -407,16 +414,18 @@ def _build_roadmap(world: World, spacing: float, clearance: float,
     dist[np.nonzero(has)[0], neighbours[has]] = weights[has]
     for k in range(n):
         np.minimum(dist, dist[:, k, None] + dist[k], out=dist)
-    # keep the largest connected part (of those with a marked node): nodes in closed-off pockets are unreachable
-    reach = np.isfinite(dist)
-    size = reach.sum(1)
+    # keep one connected part (nodes in closed-off pockets are unreachable): the largest, or the one with the
+    # most marked nodes
+    part = np.isfinite(dist).argmax(1)  # each node's part, labelled by its lowest node index
+    score = np.bincount(part, minlength=n)[part]  # the part's size, per node
     held = np.ones(n, dtype=bool)  # nodes whose part holds a marked node
     if anchored is not None:
         marked = anchored(nodes)
         if marked.any():
-            held = reach[marked].any(0)
-            size = np.where(held, size, -1)
-    keep = np.flatnonzero(reach[int(size.argmax())])
+            votes = np.bincount(part[marked], minlength=n)[part]
+            held = votes > 0
+            score = votes * (n + 1) + score
+    keep = np.flatnonzero(part == part[int(score.argmax())])
     remap = -np.ones(n + 1, dtype=np.int64)  # index -1 (no edge) maps to remap[-1] = -1
     remap[keep] = np.arange(len(keep))
     sub = neighbours[keep]

@@ -316,13 +316,18 @@ def _bounds(free: np.ndarray, resolution: float, origin: tuple[float, float, flo
     return [round(float(v), 3) for v in (wx.min(), wy.min(), wx.max(), wy.max())]
 
 
-def free_cells(occ: OccupancyMap) -> Callable[[np.ndarray], np.ndarray]:
-    """Whether points [N,2] (map frame, metres) lie on free cells of ``occ``: the roadmap's marker of where an
-    imported world is meant to be used (its walls trace the free cells, and the unknown or occupied cells
-    outside or inside them are free space to the walls alone)."""
+def free_cells(occ: OccupancyMap, regions: list[np.ndarray] | None = None) -> Callable[[np.ndarray], np.ndarray]:
+    """Whether points [N,2] (map frame, metres) lie on free cells of ``occ`` (and, with ``regions``, inside
+    one of these free-region loops: the traced ones, so specks of free cells under ``min_free_area`` out in
+    unknown space do not count): the roadmap's marker of where an imported world is meant to be used (its
+    walls trace the free cells, and the unknown or occupied cells outside or inside them are free space to
+    the walls alone)."""
+    from matplotlib.path import Path as Polygon
+
     ox, oy, yaw = occ.origin
     c, s = math.cos(yaw), math.sin(yaw)
     h, w = occ.shape
+    polygons = None if regions is None else [Polygon(loop) for loop in regions]
 
     def mark(xy: np.ndarray) -> np.ndarray:
         dx, dy = xy[:, 0] - ox, xy[:, 1] - oy
@@ -331,6 +336,8 @@ def free_cells(occ: OccupancyMap) -> Callable[[np.ndarray], np.ndarray]:
         inside = (row >= 0) & (row < h) & (col >= 0) & (col < w)
         out = np.zeros(len(xy), dtype=bool)
         out[inside] = occ.free[row[inside], col[inside]]
+        if polygons is not None:
+            out &= np.any([poly.contains_points(xy) for poly in polygons], axis=0) if polygons else False
         return out
 
     return mark
@@ -381,7 +388,8 @@ def map_to_world(occ: OccupancyMap, name: str, tolerance: float = 1.0, min_free_
                             "scenarios": {"_": {"robot": {"start": [bounds[0], bounds[1], 0.0],
                                                           "goal": [bounds[0], bounds[1]]}}}},
                            source=str(occ.source), robot_radius=0.0)
-        scenarios = {"traverse": placeholder_scenario(bare, robot_radius, free_cells(occ))}
+        regions = [loop for loop in loops if _signed_area(loop) > 0]  # free regions (holes run clockwise)
+        scenarios = {"traverse": placeholder_scenario(bare, robot_radius, free_cells(occ, regions))}
     data = {
         "name": name,
         "description": f"Imported from {occ.source.name} ({occ.shape[1]} x {occ.shape[0]} cells of "
