@@ -24,6 +24,9 @@ planner:
   device: ${device}
 
 hydra:
+  callbacks:
+    keep_old_report_folder:  # a refused hydra.run.dir=<old folder> leaves that folder's .hydra/ as it was
+      _target_: sfw_rl.runs.hydra_callbacks.KeepOldReportFolder
   run:
     dir: outputs/${name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

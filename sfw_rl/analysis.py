@@ -125,7 +125,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", type=int, default=1)
     ap.add_argument("--out", type=Path, default=Path("analysis.png"))
     args = ap.parse_args(argv)
-    if not args.out.suffix:  # matplotlib would add .png itself, and the path printed would not exist
+    if args.out.is_dir():  # a folder: the plot goes inside it, under the default name
+        args.out = args.out / "analysis.png"
+    elif not args.out.suffix:  # matplotlib would add .png itself, and the path printed would not exist
         args.out = args.out.with_suffix(".png")
     try:
         result = analyse(args.checkpoint, args.scenario, args.runs)

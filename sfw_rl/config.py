@@ -9,7 +9,10 @@ schema's ``validate()``, called by :func:`validate_train`.
 
 from __future__ import annotations
 
+import dataclasses
+import difflib
 from dataclasses import dataclass, field
+from typing import Any
 
 import torch
 from hydra.core.config_store import ConfigStore
@@ -213,6 +216,7 @@ class EvaluateConfig(TaskConfig):
                              "<method>@<i>")
 
     def validate(self) -> None:
+        reject_unknown_keys(self)
         unknown = [m for m in self.methods if m not in METHODS]
         if unknown:
             raise ValueError(f"methods: unknown method {unknown[0]!r} (known: {', '.join(METHODS)})")
@@ -239,14 +243,40 @@ def register() -> None:
     cs.store(name="evaluate_schema", node=EvaluateConfig)
 
 
+def reject_unknown_keys(cfg: Any, prefix: str = "") -> None:
+    """A key the typed schema does not have. Hydra refuses ``agent.lr_actr=1e-3`` and suggests ``+agent.lr_actr``,
+    which it then accepts; ``OmegaConf.to_object`` sets such a key as a plain attribute that nothing reads, so
+    the run would ignore it without a word. Refused here instead, naming the closest known key."""
+    if isinstance(cfg, (list, tuple)):
+        for i, item in enumerate(cfg):
+            reject_unknown_keys(item, f"{prefix[:-1]}[{i}].")
+        return
+    if not dataclasses.is_dataclass(cfg) or isinstance(cfg, type):
+        return
+    known = [f.name for f in dataclasses.fields(cfg)]
+    for name, value in vars(cfg).items():
+        if name not in known:
+            close = difflib.get_close_matches(name, known, n=1, cutoff=0.4)
+            hint = f"; did you mean {prefix}{close[0]}?" if close else ""
+            raise ValueError(f"{prefix}{name}: unknown key (the config's schema has no such setting, so nothing "
+                             f"would read it){hint}")
+        reject_unknown_keys(value, f"{prefix}{name}.")
+
+
 def validate_train(cfg: TrainConfig) -> None:
     """Range checks of every group; raises ValueError with one line naming the field."""
+    reject_unknown_keys(cfg)
     cfg.validate_task()
     cfg.agent.validate()
     cfg.collector.validate()
     if not cfg.agent.off_policy and cfg.collector.kind == "multi_async":
         raise ValueError(f"collector.kind: {cfg.agent.algorithm} learns on-policy and needs batches of its latest "
                          "policy (single, parallel_env or multi_sync), not multi_async")
+    workers = cfg.collector.workers
+    if cfg.collector.kind != "single" and cfg.env.batch_size % workers:  # each worker runs an equal share
+        raise ValueError(f"env.batch_size: {cfg.env.batch_size} rows do not split evenly over collector.workers="
+                         f"{workers} (each worker simulates batch_size / workers of them); use a multiple of "
+                         f"{workers}, or collector=single")
     cfg.logger.validate()
     validate_device(cfg.device, {"threads": cfg.threads, "learner_threads": cfg.learner_threads})
     if cfg.evaluation.every_frames <= 0 or cfg.evaluation.max_agent_steps < 0:

@@ -103,7 +103,9 @@ def main(argv: list[str] | None = None) -> int:
                     "eval/collision, train/reward, ... (rates in %%, the rest as logged)")
     ap.add_argument("--labels", nargs="*", help="one legend label per run")
     args = ap.parse_args(argv)
-    if not args.out.suffix:  # matplotlib would add .png itself, and the path printed would not exist
+    if args.out.is_dir():  # a folder: the plot goes inside it, under the default name
+        args.out = args.out / "learning_curve.png"
+    elif not args.out.suffix:  # matplotlib would add .png itself, and the path printed would not exist
         args.out = args.out.with_suffix(".png")
     if args.labels and len(args.labels) != len(args.runs):
         ap.error(f"--labels: {len(args.labels)} labels for {len(args.runs)} runs")

@@ -31,7 +31,7 @@ from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
 from sfw_rl.results.report import write_report
 from sfw_rl.runs.checkpoint import CheckpointError
 from sfw_rl.runs.policy_io import OBSERVATION_ENV_KEYS, load_policy_and_config
-from sfw_rl.runs.run_folder import discard_run_dir
+from sfw_rl.runs.run_folder import discard_run_dir, refuse_report_overwrite
 from sfw_rl.sim.path import PathError
 from sfw_rl.sim.simulator import check_world_scenarios_reachable
 from sfw_rl.sim.world import Scenario, World
@@ -194,6 +194,7 @@ def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
 def main(dcfg: DictConfig) -> None:
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
+        refuse_report_overwrite(out_dir)  # before anything is written (a run-start callback kept .hydra/ off it)
         cfg: EvaluateConfig = OmegaConf.to_object(dcfg)  # type: ignore[assignment]
         cfg.validate()
         main_impl(cfg, out_dir)

@@ -7,8 +7,9 @@ override for ``static_best=[...]``.
 
 A *training* sweep (``python -m sfw_rl.train -m ... reward.c_s=1.0,2.5,5.0``) is ranked by each job's
 final held-out evaluation (``eval/success``, ties ``eval/return``: the validation set, which is what
-selection may use), beside the static-weight baseline of the same evaluation. Its table names each job by
-the overrides that differ between the jobs.
+selection may use), beside the static-weight baseline of the same evaluation. Where the jobs differ in a
+``reward.*`` setting their returns are on different scales (a smaller penalty always returns more), so ties
+are broken by time to goal instead. Its table names each job by the overrides that differ between the jobs.
 """
 
 from __future__ import annotations
@@ -66,11 +67,20 @@ def _rank_all(sweep_dir: Path) -> tuple[list[dict], list[dict]]:
             trainings.append({"folder": str(summary.parent), "overrides": own,
                               "success": 100.0 * _number(data.get("eval/success")),
                               "return": _number(data.get("eval/return")),
+                              "time": _time(data.get("eval/time_to_goal")),
                               "baseline": 100.0 * _number(data.get("baseline_sfw/success")),
                               "frames": data.get("frames")})
     evals.sort(key=lambda j: (-j["success"], j["time"]))
-    trainings.sort(key=lambda j: (-_key(j["success"]), -_key(j["return"])))
+    if reward_swept(trainings):
+        trainings.sort(key=lambda j: (-_key(j["success"]), j["time"]))
+    else:
+        trainings.sort(key=lambda j: (-_key(j["success"]), -_key(j["return"])))
     return evals, trainings
+
+
+def reward_swept(jobs: list[dict]) -> bool:
+    """Whether the training jobs differ in a reward setting (their returns are then not comparable)."""
+    return any(k.startswith(("reward.", "reward=")) for k in swept_overrides(jobs)) if len(jobs) > 1 else False
 
 
 def _number(value: float | None) -> float:
@@ -100,11 +110,23 @@ def _print_training(jobs: list[dict]) -> None:
         own = job["overrides"]
         return " ".join(f"{k}={own[k]}" for k in keys if k in own) or Path(job["folder"]).name
 
-    print("| job | eval success % | eval return | static SFW success % | frames |\n|---|---|---|---|---|")
+    by_time = reward_swept(jobs)
+    print("| job | eval success % | eval return | eval time to goal s | static SFW success % | frames |\n"
+          "|---|---|---|---|---|---|")
     for j in jobs:
-        print(f"| {name(j)} | {_fmt(j['success'], 1)} | {_fmt(j['return'], 2)} | {_fmt(j['baseline'], 1)} "
-              f"| {j['frames']} |")
-    print(f"\nbest (validation): {name(jobs[0])}  ({jobs[0]['folder']})")
+        time = j["time"] if math.isfinite(j["time"]) else math.nan
+        print(f"| {name(j)} | {_fmt(j['success'], 1)} | {_fmt(j['return'], 2)} | {_fmt(time, 1)} | "
+              f"{_fmt(j['baseline'], 1)} | {j['frames']} |")
+    if by_time:
+        print("\n(ties on success broken by time to goal: the jobs differ in reward settings, so their returns are "
+              "on different scales)")
+    key = (lambda j: (j["success"], j["time"])) if by_time else (lambda j: (j["success"], j["return"]))
+    tied = [j for j in jobs if key(j) == key(jobs[0])] if not math.isnan(jobs[0]["success"]) else jobs
+    if len(tied) > 1:
+        print(f"\nno best (validation): {len(tied)} jobs tie at {_fmt(jobs[0]['success'], 1)}% success"
+              f"{'' if by_time else ' and the same return'}; evaluate them on more episodes")
+    else:
+        print(f"\nbest (validation): {name(jobs[0])}  ({jobs[0]['folder']})")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import hydra
 import torch
+import yaml
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
@@ -119,6 +120,26 @@ def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int)
     # and takes the learner's new version between two policy calls, at update_policy_weights_(); without
     # it a worker reads the weights in place while the optimiser writes them
     return cls(fns, policy, weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}, **common)
+
+
+def config_differences(stored_yaml: str, current_yaml: str, sections: tuple[str, ...], most: int = 4) -> list[str]:
+    """``key: <stored> in the checkpoint, <current> now`` for the first ``most`` leaf settings under ``sections``
+    that differ between a checkpoint's config and this run's: what a refused resume should name."""
+    def leaves(node: object, prefix: str) -> dict[str, object]:
+        if isinstance(node, dict):
+            return {k: v for key, sub in node.items() for k, v in leaves(sub, f"{prefix}.{key}").items()}
+        return {prefix: node}
+
+    try:
+        old, new = yaml.safe_load(stored_yaml) or {}, yaml.safe_load(current_yaml) or {}
+    except yaml.YAMLError:
+        return []
+    out = []
+    for section in sections:
+        a, b = leaves(old.get(section, {}), section), leaves(new.get(section, {}), section)
+        out += [f"{k}: {a.get(k)} in the checkpoint, {b.get(k)} now" for k in sorted(a.keys() | b.keys())
+                if a.get(k) != b.get(k)]
+    return out[:most]
 
 
 def to_transitions(batch, gamma: float, multistep: MultiStep | None) -> dict[str, torch.Tensor]:
@@ -300,20 +321,25 @@ class Trainer:
                                   f"{self.cfg.agent.algorithm}")
         try:
             self.algo.load_state_dict(state["agent"])
-            if self.buffer is not None:
-                self.buffer.restore(folder / "buffer", state["buffer"])
+            if self.buffer is not None and int(state["frames"]) < self.cfg.collector.total_frames:
+                self.buffer.restore(folder / "buffer", state["buffer"])  # (a finished run copies no buffer)
         except ReplayBufferError as e:
             raise CheckpointError(str(e)) from None
         except (KeyError, RuntimeError, ValueError, FileNotFoundError) as e:
-            raise CheckpointError(f"{state['_path']}: does not match this model/config "
-                                  f"({type(e).__name__}: {str(e).splitlines()[0][:160]})") from None
+            differ = config_differences(state.get("_config", ""), self.config_yaml(), ("agent", "env"))
+            why = (f"these settings differ from the checkpoint's: {'; '.join(differ)} (resume with the run's own "
+                   "experiment and overrides)" if differ else f"{type(e).__name__}: {str(e).splitlines()[0][:160]}")
+            raise CheckpointError(f"{state['_path']}: does not match this model/config ({why})") from None
         self.frames, self.updates = int(state["frames"]), int(state["updates"])
+        self.logger.forget_after(self.frames)  # a run killed after its checkpoint logged steps it will redo
         self.history = json.loads(state["history"])
         self.best = json.loads(state.get("best", "null"))
         self.unfinished = [EvalTask.from_state(t) for t in state.get("pending_evaluations", [])]
         torch.set_rng_state(state["torch_rng"])
         if "cuda_rng" in state and torch.cuda.is_available():
             torch.cuda.set_rng_state(state["cuda_rng"])
+        if self.frames >= self.cfg.collector.total_frames:
+            return
         if self.buffer is not None and len(self.buffer) != int(state["buffer_size"]):
             raise CheckpointError(f"{folder / 'buffer'}: holds {len(self.buffer)} transitions, the checkpoint "
                                   f"expects {state['buffer_size']}")
@@ -596,13 +622,15 @@ def main(dcfg: DictConfig) -> None:
             discard_run_dir(run_dir)
             print(f"checkpoint error: {e}", file=sys.stderr)
             sys.exit(2)
-        print(f"run folder: {run_dir}")
-        for k in ("checkpoint", "logs"):
-            if k in summary:
-                print(f"{k}: {summary[k]}")
         if summary:
+            print(f"run folder: {run_dir}")
+            for k in ("checkpoint", "logs"):
+                if k in summary:
+                    print(f"{k}: {summary[k]}")
             print("evaluation: " + ", ".join(f"{k}={v:.3f}" for k, v in summary.items()
                                              if k.startswith(("eval/", "baseline_")) and isinstance(v, float)))
+    if not summary:  # nothing left to train (a finished run resumed): no folder of its own is left for it
+        discard_run_dir(run_dir)
 
 
 if __name__ == "__main__":

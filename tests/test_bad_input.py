@@ -231,6 +231,23 @@ def test_a_new_run_never_overwrites_an_old_one(tmp_path):
     # the same folder resumed in place is allowed (nothing left to do at 64 frames)
     resumed = _run(tmp_path, "sfw_rl.train", *small, f"resume={run}")
     assert resumed.returncode == 0 and "nothing to do" in resumed.stdout, resumed.stderr[-2000:]
+    # ... and so into a new folder, which is then not left behind (nor a copy of the replay buffer in it)
+    noop = tmp_path / "noop"
+    moved = _run(tmp_path, "sfw_rl.train", "+experiment=smoke", "collector.total_frames=64", f"resume={run}",
+                 f"hydra.run.dir={noop}")
+    assert moved.returncode == 0 and "nothing to do" in moved.stdout and not noop.exists(), moved.stderr[-2000:]
+    # resumed in place without its experiment: refused, naming the settings that differ; the run's first
+    # .hydra/ and its checkpoints unchanged (the refused resume's config lies under .hydra/resumed/)
+    bare = _run(tmp_path, "sfw_rl.train", f"resume={run}", f"hydra.run.dir={run}")
+    assert bare.returncode == 2
+    line = bare.stderr.strip().splitlines()[-1]
+    assert line.startswith(f"checkpoint error: {run / 'checkpoints' / 'latest.pt'}: does not match this model/config "
+                           "(these settings differ from the checkpoint's: agent.batch_size: 32 in the checkpoint, "
+                           "256 now; agent.hidden: [64, 64] in the checkpoint, [256, 256] now;"), line
+    after = _digests(run)
+    assert {k: v for k, v in after.items() if k in before and k != "train.log"} == \
+        {k: v for k, v in before.items() if k != "train.log"}
+    assert any(k.startswith(".hydra/resumed/") and k.endswith("config.yaml") for k in after)
 
 
 @pytest.mark.integration
@@ -269,3 +286,66 @@ def test_setup_errors_of_train_and_evaluate_are_one_line(tmp_path):
     assert r.returncode == 2 and not out.exists()
     assert re.fullmatch(r"evaluate: box: its longest roadmap route is \d\.\d m, shorter than scenario\.generator\."
                         r"min_path_length=4; lower it, or widen .*", r.stderr.strip().splitlines()[-1])
+
+
+@pytest.mark.integration
+def test_an_evaluation_never_overwrites_an_old_report(tmp_path):
+    """``hydra.run.dir`` set to an old evaluation's folder: refused in one line, every file of it unchanged
+    (its .hydra/ too, which tables re-tabulates from)."""
+    out = tmp_path / "eval"
+    args = ["scenario=crossing", "runs=1", "planner.compile=false", "plots=false", f"hydra.run.dir={out}"]
+    first = _run(tmp_path, "sfw_rl.evaluate", *args)
+    assert first.returncode == 0, first.stderr[-2000:]
+    before = _digests(out)
+    assert {".hydra/config.yaml", "runs.csv", "summary.json"} <= before.keys()
+    again = _run(tmp_path, "sfw_rl.evaluate", *args[:-1], "scenario=passing", f"hydra.run.dir={out}")
+    assert again.returncode == 2
+    assert again.stderr.strip().splitlines()[-1] == (
+        f"evaluate: {out}: already holds an evaluation (summary.json); choose another hydra.run.dir")
+    assert {k: v for k, v in _digests(out).items() if k != "evaluate.log"} == \
+        {k: v for k, v in before.items() if k != "evaluate.log"}
+
+
+def test_a_key_added_with_plus_that_the_schema_lacks_is_refused():
+    """Hydra refuses ``agent.lr_actr=1e-3`` and suggests ``+agent.lr_actr=1e-3``, which it accepts; the typed
+    config would then carry an attribute nothing reads. Refused in one line with the closest known key, in
+    the train, evaluate and export configs alike (nested and inside lists too)."""
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from sfw_rl.config import register, validate_train
+
+    register()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        cfg = OmegaConf.to_object(compose("train", overrides=["+experiment=smoke", "+agent.lr_actr=1e-3"]))
+        with pytest.raises(ValueError, match=r"^agent\.lr_actr: unknown key \(the config's schema has no such "
+                                             r"setting, so nothing would read it\); did you mean agent\.lr\?$"):
+            validate_train(cfg)
+        cfg = OmegaConf.to_object(compose("train", overrides=["+experiment=smoke", "+evaluation.episodes.0.wrld=x"]))
+        with pytest.raises(ValueError, match=r"^evaluation\.episodes\[0\]\.wrld: unknown key .*did you mean "
+                                             r"evaluation\.episodes\[0\]\.world\?$"):
+            validate_train(cfg)
+        validate_train(OmegaConf.to_object(compose("train", overrides=["+experiment=sac_default"])))
+        ev = OmegaConf.to_object(compose("evaluate", overrides=["+runz=3"]))
+        with pytest.raises(ValueError, match=r"^runz: unknown key .*did you mean runs\?$"):
+            ev.validate()
+
+
+def test_rows_that_do_not_split_over_the_collector_workers_are_refused():
+    """env.batch_size=3 over 2 workers used to run 2 rows (1 each) without a word."""
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from sfw_rl.config import register, validate_train
+
+    register()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        def cfg(*overrides: str):
+            return OmegaConf.to_object(compose("train", overrides=["+experiment=smoke", *overrides]))
+
+        with pytest.raises(ValueError, match=r"^env\.batch_size: 3 rows do not split evenly over collector\.workers=2 "
+                                             r"\(each worker simulates batch_size / workers of them\); use a multiple "
+                                             r"of 2, or collector=single$"):
+            validate_train(cfg("env.batch_size=3"))
+        validate_train(cfg("env.batch_size=3", "collector=single"))
+        validate_train(cfg("env.batch_size=6", "collector.workers=3"))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import zipfile
 
 import pytest
@@ -140,4 +141,54 @@ def test_the_run_start_callback_keeps_hydra_out_of_an_old_run(tmp_path):
     save_checkpoint(run / "checkpoints", {"agent": {}}, "", frames=1)
     assert subdir_after(None) is None
     assert subdir_after(str(tmp_path / "missing")) is None  # a bad resume= there: refused too
-    assert subdir_after(str(run)) == ".hydra"
+    assert subdir_after(str(run)) == ".hydra"  # in place, the run's first .hydra/ not written yet
+    (run / ".hydra").mkdir()
+    (run / ".hydra" / "config.yaml").write_text("seed: 0\n")
+    # in place once the run has its .hydra/: each resume's config beside the first, which stays as it was
+    assert re.fullmatch(r"\.hydra/resumed/\d{4}-\d\d-\d\d_\d\d-\d\d-\d\d", subdir_after(str(run)))
+
+
+def test_an_evaluation_is_refused_in_a_folder_that_holds_a_report_or_a_run(tmp_path):
+    """``refuse_report_overwrite`` and its run-start callback: an old evaluation's runs.csv / summary.json /
+    table.md, or a training run's checkpoints/, make the folder off limits (no .hydra/ written into it)."""
+    from sfw_rl.runs.hydra_callbacks import KeepOldReportFolder
+    from sfw_rl.runs.run_folder import refuse_report_overwrite
+
+    folder = tmp_path / "eval"
+
+    def subdir_after():
+        cfg = OmegaConf.create({"hydra": {"run": {"dir": str(folder)}, "output_subdir": ".hydra"}})
+        OmegaConf.set_readonly(cfg.hydra, True)
+        KeepOldReportFolder().on_run_start(config=cfg)
+        return cfg.hydra.output_subdir
+
+    refuse_report_overwrite(folder)  # no folder yet
+    folder.mkdir()
+    (folder / ".hydra").mkdir()
+    refuse_report_overwrite(folder)  # Hydra's own files only
+    assert subdir_after() == ".hydra"
+    for name in ("table.md", "runs.csv", "summary.json"):
+        (folder / name).write_text("x")
+        with pytest.raises(CheckpointError, match=rf"^{re.escape(str(folder))}: already holds an evaluation "
+                                                  rf"\({name}\); choose another hydra.run.dir$"):
+            refuse_report_overwrite(folder)
+        assert subdir_after() is None
+        (folder / name).unlink()
+    (folder / "checkpoints").mkdir()
+    with pytest.raises(CheckpointError, match=r"already holds a training run \(checkpoints\)"):
+        refuse_report_overwrite(folder)
+
+
+def test_discard_run_dir_takes_a_loggers_empty_tree_but_no_file(tmp_path):
+    from sfw_rl.runs.run_folder import discard_run_dir
+
+    run = tmp_path / "run"
+    (run / ".hydra").mkdir(parents=True)
+    (run / "logs" / "sfw_sac" / "scalars").mkdir(parents=True)
+    (run / "train.log").write_text("nothing to do\n")
+    discard_run_dir(run)
+    assert not run.exists()
+    (run / "logs" / "sfw_sac").mkdir(parents=True)
+    (run / "logs" / "sfw_sac" / "a.csv").write_text("1,2\n")  # a logged value: the folder is a run's
+    discard_run_dir(run)
+    assert (run / "logs" / "sfw_sac" / "a.csv").exists()

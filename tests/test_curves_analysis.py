@@ -70,7 +70,8 @@ def test_returns_are_plotted_as_they_are_and_each_run_keeps_its_own_baseline(tmp
 
 def test_curves_bad_input(tmp_path, capsys):
     """A damaged summary.json costs only the baseline line; an actor-only checkpoint, a label count that
-    does not match the runs: one line each; an --out without a suffix gets the .png matplotlib writes."""
+    does not match the runs: one line each; an --out without a suffix gets the .png matplotlib writes, and an
+    --out folder the default name inside it."""
     run = _run(tmp_path, "a", [{"frames": 0, "eval/success": 0.5}])
     (run / "summary.json").write_text('{"baseline_sfw/success": 0.5')  # cut short
     assert run_curve(run)[2] is None
@@ -80,6 +81,9 @@ def test_curves_bad_input(tmp_path, capsys):
     assert run_curve(run)[2] is None and "(high)" in capsys.readouterr().err
     assert curves_main([str(run), "--out", str(tmp_path / "lc")]) == 0
     assert (tmp_path / "lc.png").is_file() and capsys.readouterr().out.strip().endswith(f"plot: {tmp_path / 'lc.png'}")
+    (tmp_path / "plots").mkdir()  # a folder: the plot goes inside it, not beside it
+    assert curves_main([str(run), "--out", str(tmp_path / "plots")]) == 0
+    assert (tmp_path / "plots" / "learning_curve.png").is_file() and not (tmp_path / "plots.png").exists()
     with pytest.raises(SystemExit):
         curves_main([str(run), str(run), "--labels", "one"])
     assert "--labels: 1 labels for 2 runs" in capsys.readouterr().err

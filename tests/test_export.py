@@ -76,6 +76,13 @@ def test_sidecar_layout_and_nav2_fragments(run, tmp_path):
     assert meta["source"]["frames"] == 42  # the checkpoint's frame count (it used to come out null)
     policy = WeightPolicy(tmp_path)
     assert list(policy.params([1, 2, 3, 4, 5])) == [w["param"] for w in meta["weights"]]
+    bad = np.zeros((2, 59), dtype=np.float32)
+    bad[1, 7] = np.nan  # a NaN would pass the clip to the ranges and reach the planner
+    with pytest.raises(ValueError, match=rf"^observation: value 7 \({obs[7]['name']}\) of row 1 is nan; every "
+                                         r"value must be finite"):
+        policy(bad)
+    with pytest.raises(ValueError, match=r"^observation: value 0 \(goal_angle\) is inf;"):
+        policy(np.r_[np.inf, np.zeros(58)])
     expected = {"sfw": [1.0, 0.6, 0.8, 2.0, 2.0], "dwa": [1.0, 0.6, 0.8, 2.0, 0.0],
                 "static_best": list(STATIC_BEST_WEIGHTS)}
     keys = ["distance_weight", "angle_weight", "vel_weight", "costmap_weight", "social_weight"]

@@ -60,3 +60,25 @@ def test_a_missing_backend_package_is_one_clear_line(tmp_path, monkeypatch):
     monkeypatch.setattr(logging_utils, "get_logger", broken)
     with pytest.raises(RuntimeError, match=r"^logger=tensorboard: .*`pip install tensorboard`.*logger=csv$"):
         RunLogger(LoggerConfig(backend="tensorboard"), tmp_path)
+
+
+@pytest.mark.parametrize("backend", ["csv", "tensorboard"])
+def test_a_resumed_run_logs_each_step_once(tmp_path, backend):
+    """A run killed after its checkpoint at step 512 had logged 768 too; resumed from 512 it logs 768 again.
+    Readers then see 256, 512 and the resumed run's 768 (CSV rows cut, TensorBoard's purge at 512)."""
+    first = RunLogger(LoggerConfig(backend=backend), tmp_path)
+    for step, value in ((256, 0.1), (512, 0.2), (768, 0.3)):
+        first.log({"eval/success": value}, step=step)
+    resumed = RunLogger(LoggerConfig(backend=backend), tmp_path)
+    resumed.forget_after(512)
+    resumed.log({"eval/success": 0.9}, step=768)
+    if backend == "csv":
+        rows = (tmp_path / "logs" / "sfw_sac" / "scalars" / "eval" / "success.csv").read_text().split()
+        assert rows == ["256,0.1", "512,0.2", "768,0.9"]
+        return
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    events = EventAccumulator(str(tmp_path / "logs" / "sfw_sac"))
+    events.Reload()
+    assert [(e.step, round(e.value, 6)) for e in events.Scalars("eval/success")] == [(256, 0.1), (512, 0.2),
+                                                                                     (768, 0.9)]

@@ -174,30 +174,45 @@ def test_sweep_summary_ranks_by_success_then_time(tmp_path, capsys):
     assert "| [1, 0.6, 0.8, 2, 1] | 75.0 | 25.0 |" in out
 
 
-def _training_job(root, name, overrides, success, ret, baseline=0.5):
+def _training_job(root, name, overrides, success, ret, baseline=0.5, time=None):
     folder = root / name
     (folder / ".hydra").mkdir(parents=True)
     (folder / ".hydra" / "config.yaml").write_text(yaml.safe_dump({"seed": 0}))
     (folder / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(overrides))
     (folder / "summary.json").write_text(json.dumps({"frames": 640, "eval/success": success, "eval/return": ret,
-                                                     "baseline_sfw/success": baseline}))
+                                                     "eval/time_to_goal": time, "baseline_sfw/success": baseline}))
 
 
 def test_sweep_summary_ranks_a_training_sweep_by_validation_success_then_return(tmp_path, capsys):
+    """Ties on success are broken by the return where the jobs share their reward (here: agent.lr swept), by
+    the time to goal where they do not (returns of other reward coefficients are on other scales)."""
     shared = ["+experiment=smoke", "seed=0"]
-    _training_job(tmp_path, "0_c_s=1.0", [*shared, "reward.c_s=1.0"], 0.5, -20.0)
-    _training_job(tmp_path, "1_c_s=2.5", [*shared, "reward.c_s=2.5"], 0.75, -30.0)
-    _training_job(tmp_path, "2_c_s=5.0", [*shared, "reward.c_s=5.0"], 0.75, -10.0)
-    (tmp_path / "3_broken" / ".hydra").mkdir(parents=True)
-    (tmp_path / "3_broken" / ".hydra" / "config.yaml").write_text("{}")
-    (tmp_path / "3_broken" / "summary.json").write_text('{"frames": 6')  # cut short: skipped, said on stderr
-    assert sweep_main([str(tmp_path)]) == 0
+    lr = tmp_path / "lr"
+    _training_job(lr, "0", [*shared, "agent.lr=1e-3"], 0.5, -20.0, time=20.0)
+    _training_job(lr, "1", [*shared, "agent.lr=3e-4"], 0.75, -30.0, time=15.0)
+    _training_job(lr, "2", [*shared, "agent.lr=1e-4"], 0.75, -10.0, time=25.0)
+    assert sweep_main([str(lr)]) == 0
+    out = capsys.readouterr().out
+    assert [ln for ln in out.splitlines() if ln.startswith("| agent")] == [
+        "| agent.lr=1e-4 | 75.0 | -10.00 | 25.0 | 50.0 | 640 |",
+        "| agent.lr=3e-4 | 75.0 | -30.00 | 15.0 | 50.0 | 640 |",
+        "| agent.lr=1e-3 | 50.0 | -20.00 | 20.0 | 50.0 | 640 |"]
+    assert f"best (validation): agent.lr=1e-4  ({lr / '2'})" in out and "different scales" not in out
+    cs = tmp_path / "cs"
+    _training_job(cs, "0_c_s=1.0", [*shared, "reward.c_s=1.0"], 0.5, -20.0, time=20.0)
+    _training_job(cs, "1_c_s=2.5", [*shared, "reward.c_s=2.5"], 0.75, -30.0, time=15.0)
+    _training_job(cs, "2_c_s=5.0", [*shared, "reward.c_s=5.0"], 0.75, -10.0, time=25.0)
+    (cs / "3_broken" / ".hydra").mkdir(parents=True)
+    (cs / "3_broken" / ".hydra" / "config.yaml").write_text("{}")
+    (cs / "3_broken" / "summary.json").write_text('{"frames": 6')  # cut short: skipped, said on stderr
+    assert sweep_main([str(cs)]) == 0
     captured = capsys.readouterr()
     lines = [ln for ln in captured.out.splitlines() if ln.startswith("| reward")]
-    assert lines == ["| reward.c_s=5.0 | 75.0 | -10.00 | 50.0 | 640 |",
-                     "| reward.c_s=2.5 | 75.0 | -30.00 | 50.0 | 640 |",
-                     "| reward.c_s=1.0 | 50.0 | -20.00 | 50.0 | 640 |"]
-    assert f"best (validation): reward.c_s=5.0  ({tmp_path / '2_c_s=5.0'})" in captured.out
+    assert lines == ["| reward.c_s=2.5 | 75.0 | -30.00 | 15.0 | 50.0 | 640 |",
+                     "| reward.c_s=5.0 | 75.0 | -10.00 | 25.0 | 50.0 | 640 |",
+                     "| reward.c_s=1.0 | 50.0 | -20.00 | 20.0 | 50.0 | 640 |"]
+    assert "broken by time to goal: the jobs differ in reward settings" in captured.out
+    assert f"best (validation): reward.c_s=2.5  ({cs / '1_c_s=2.5'})" in captured.out
     assert "static_best" not in captured.out  # no evaluation jobs: no weights table
     assert "3_broken" in captured.err and "not readable JSON" in captured.err
 

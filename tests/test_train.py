@@ -1,6 +1,7 @@
 """The training app end to end: smoke run, checkpoint, evaluation, sweeps through two launchers."""
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -90,13 +91,20 @@ def test_multirun_sweep_over_social_coefficient(tmp_path, launcher, capsys):
         assert state["frames"] == 128
         seen[c_s] = summary
     assert sorted(seen) == [1.0, 5.0]
-    # the sweep summary ranks the two jobs by their final validation success, named by the swept value
-    best = max(seen, key=lambda c: (seen[c]["eval/success"], seen[c]["eval/return"]))
+    # the sweep summary ranks the two jobs by their final validation success, then (their rewards differ) time
+    # to goal, named by the swept value; a tie is said, not resolved by the returns' different scales
+    def key(c):
+        t = seen[c]["eval/time_to_goal"]
+        return (seen[c]["eval/success"], -(math.inf if t is None or math.isnan(t) else t))
+
     assert sweep_main([str(sweep)]) == 0
     printed = capsys.readouterr().out
-    assert f"best (validation): reward.c_s={best}  (" in printed
+    if key(1.0) == key(5.0):
+        assert "no best (validation): 2 jobs tie at" in printed
+    else:
+        assert f"best (validation): reward.c_s={max(seen, key=key)}  (" in printed
     for c_s, summary in seen.items():
-        assert (f"| reward.c_s={c_s} | {100 * summary['eval/success']:.1f} | {summary['eval/return']:.2f} | - | 128 |"
+        assert (f"| reward.c_s={c_s} | {100 * summary['eval/success']:.1f} | {summary['eval/return']:.2f} | "
                 in printed)
 
 

@@ -18,7 +18,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from sfw_rl.config import user_message
+from sfw_rl.config import reject_unknown_keys, user_message
 from sfw_rl.runs.checkpoint import CheckpointError
 from sfw_rl.runs.run_folder import discard_run_dir
 
@@ -33,6 +33,7 @@ def main(dcfg: DictConfig) -> None:
     hydra_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
         cfg: ExportConfig = OmegaConf.to_object(dcfg)  # type: ignore[assignment]
+        reject_unknown_keys(cfg)
         cfg.validate()
         out = Path(cfg.out_dir) if cfg.out_dir else hydra_dir
         summary = export(cfg, out)

@@ -84,6 +84,14 @@ class WeightPolicy:
         if x.ndim != 2 or x.shape[1] != self.obs_size:
             raise ValueError(f"observation: expected shape [{self.obs_size}] or [B, {self.obs_size}], "
                              f"got {list(np.shape(observation))}")
+        bad = ~np.isfinite(x)
+        if bad.any():  # a NaN would pass the clip and reach the planner as a NaN weight
+            row, col = (int(i) for i in np.argwhere(bad)[0])
+            names = [o.get("name", "?") for o in self.meta.get("observation", [])]
+            name = f" ({names[col]})" if col < len(names) else ""
+            raise ValueError(f"observation: value {col}{name}{f' of row {row}' if not single else ''} is "
+                             f"{x[row, col]}; every value must be finite (a missing person is distance 5, "
+                             "a LiDAR sector without a return its range)")
         w = np.clip(self._run(x), self.low, self.high).astype(np.float32)
         return w[0] if single else w
 

@@ -8,6 +8,7 @@ where the app will refuse, tells Hydra not to write ``.hydra/`` at all: a refuse
 
 from __future__ import annotations
 
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +16,7 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
 from sfw_rl.runs.checkpoint import CheckpointError
-from sfw_rl.runs.run_folder import refuse_overwrite
+from sfw_rl.runs.run_folder import refuse_overwrite, refuse_report_overwrite
 
 
 class KeepOldRunFolder(Callback):
@@ -31,5 +32,27 @@ class KeepOldRunFolder(Callback):
         try:
             refuse_overwrite(run_dir, None if resume is None else str(resume))
         except (CheckpointError, OSError):  # the app refuses this run with one line; keep Hydra off the old one
+            with read_write(config.hydra), open_dict(config.hydra):
+                config.hydra.output_subdir = None
+            return
+        if resume is not None and (run_dir / ".hydra" / "config.yaml").exists():
+            # a run resumed in place keeps its first .hydra/ (what sweep_summary and a reader of the folder take
+            # for the run's config); each resume's own goes beside it, also when the resume is then refused
+            with read_write(config.hydra), open_dict(config.hydra):
+                config.hydra.output_subdir = f".hydra/resumed/{datetime.now():%Y-%m-%d_%H-%M-%S}"
+
+
+class KeepOldReportFolder(Callback):
+    """``on_run_start`` of ``python -m sfw_rl.evaluate``: no ``.hydra/`` written into a folder that already
+    holds an evaluation's report or a training run (the app then refuses it with one line)."""
+
+    def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
+        try:
+            run_dir = Path(str(OmegaConf.select(config, "hydra.run.dir")))
+        except Exception:  # an interpolation only the job can resolve: leave it to the app's own check
+            return
+        try:
+            refuse_report_overwrite(run_dir)
+        except CheckpointError:
             with read_write(config.hydra), open_dict(config.hydra):
                 config.hydra.output_subdir = None

@@ -31,6 +31,26 @@ class RunLogger:
         writer = getattr(self._logger, "experiment", None) if cfg.backend == "tensorboard" else None
         self._flush = writer.flush if writer is not None else None
 
+    def forget_after(self, step: int) -> None:
+        """A resumed run continues from its checkpoint's ``step``: what the run logged after it, before it was
+        stopped, is dropped, so each step is logged once (CSV rows cut; TensorBoard told to purge the events
+        after ``step``, as ``SummaryWriter(purge_step=...)`` does)."""
+        if self._logger is None:
+            return
+        if self._flush is None:  # csv: one "step,value" file per metric
+            for path in self.path.rglob("*.csv"):
+                lines = path.read_text().splitlines(keepends=True)
+                kept = [ln for ln in lines if not ln.strip() or _step_of(ln) <= step]
+                if len(kept) != len(lines):
+                    path.write_text("".join(kept))
+            return
+        from tensorboard.compat.proto.event_pb2 import Event, SessionLog
+
+        writer = self._logger.experiment
+        # TensorBoard drops the events at and after a restart's step: the checkpoint's own step is kept
+        writer.file_writer.add_event(Event(step=step + 1, session_log=SessionLog(status=SessionLog.START)))
+        writer.flush()
+
     def log(self, values: dict[str, float], step: int) -> None:
         if self._logger is None:
             return
@@ -38,6 +58,13 @@ class RunLogger:
             self._logger.log_scalar(k, float(v), step=step)
         if self._flush is not None:
             self._flush()
+
+
+def _step_of(line: str) -> float:
+    try:
+        return float(line.split(",", 1)[0])
+    except ValueError:  # a header or a damaged row: kept
+        return -float("inf")
 
 
 def make_logger(cfg: LoggerConfig, run_dir: Path) -> RunLogger:

@@ -27,10 +27,32 @@ def refuse_overwrite(run_dir: Path, resume: str | None) -> None:
                           "or choose another hydra.run.dir")
 
 
+REPORT_FILES = ("summary.json", "runs.csv", "table.md")  # what an evaluation writes into its folder
+
+
+def refuse_report_overwrite(run_dir: Path) -> None:
+    """An evaluation must not write into a folder that holds another evaluation's report or a training run
+    (``hydra.run.dir`` set to an old folder): its runs.csv, summary.json and ``.hydra/`` config would be
+    replaced, and the old folder's plots would stay beside the new numbers."""
+    held = [run_dir / n for n in REPORT_FILES if (run_dir / n).exists()]
+    if (run_dir / "checkpoints").is_dir():
+        held.append(run_dir / "checkpoints")
+    if held:
+        what = "a training run" if held[-1].name == "checkpoints" else "an evaluation"
+        raise CheckpointError(f"{run_dir}: already holds {what} ({held[0].name}); choose another hydra.run.dir")
+
+
 def discard_run_dir(run_dir: Path) -> None:
     """Remove a run folder that holds nothing but Hydra's own files (``.hydra/`` and the app's empty or
-    Hydra-made ``<app>.log``), so bad input, or an export written elsewhere, leaves no half run behind."""
+    Hydra-made ``<app>.log``) and folders without a file in them (a logger's empty tree), so bad input, a
+    finished run resumed, or an export written elsewhere, leaves no half run behind."""
     if not run_dir.is_dir() or Path.cwd().resolve().is_relative_to(run_dir.resolve()):
         return  # (never the folder the app runs in, or one above it)
-    if all(p.name == ".hydra" or (p.is_file() and p.suffix == ".log") for p in run_dir.iterdir()):
+
+    def disposable(p: Path) -> bool:
+        if p.name == ".hydra" or (p.is_file() and p.suffix == ".log"):
+            return True
+        return p.is_dir() and not any(q.is_file() for q in p.rglob("*"))
+
+    if all(disposable(p) for p in run_dir.iterdir()):
         shutil.rmtree(run_dir, ignore_errors=True)
