@@ -179,7 +179,8 @@ def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
     unknown = [e for e in cfg.plot_episodes if e not in names]
     if unknown:  # refused now, not discovered as a missing plot once every episode has run
         shown = ", ".join(names[:6]) + (", ..." if len(names) > 6 else "")
-        raise ValueError(f"plot_episodes: {unknown[0]!r} is not an evaluated episode (these are: {shown})")
+        raise ValueError(f"plot_episodes: {unknown[0]!r} is not an evaluated episode (these are: {shown}); name "
+                         "evaluated ones, or plot_episodes=[] for none")
     results = [evaluate_world(cfg, world, scenarios, policies, out_dir) for world, scenarios in groups]
     elapsed = time.perf_counter() - start
     summary = write_report(cfg, results, out_dir, elapsed)

@@ -39,6 +39,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     try:
+        out.parent.mkdir(parents=True, exist_ok=True)  # as the other apps' --out
         write_rrd(result.record, out)
     except OSError as e:
         print(f"error: {out}: cannot write ({e.strerror or e})", file=sys.stderr)

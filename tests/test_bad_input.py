@@ -163,7 +163,7 @@ def test_an_unknown_plot_episode_is_refused_before_any_episode_runs(tmp_path):
     with pytest.raises(ValueError) as err:
         main_impl(cfg, tmp_path)
     assert str(err.value) == ("plot_episodes: 'nope' is not an evaluated episode (these are: crossing, passing, "
-                              "overtaking, to_north)")
+                              "overtaking, to_north); name evaluated ones, or plot_episodes=[] for none")
     assert not list(tmp_path.iterdir())
 
 
