@@ -187,6 +187,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="report every method's paired difference to this one (default: the first folder's)")
     args = parser.parse_args(argv)
     try:
+        if args.out.suffix in (".md", ".csv", ".json") or args.out.is_file():
+            raise TablesError(f"{args.out}: --out is the folder for the new report (table.md, table.csv, runs.csv, "
+                              "summary.json), not a file name")
         if (args.out / "table.md").exists() or (args.out / "runs.csv").exists():
             raise TablesError(f"{args.out}: holds a report already; name another --out (nothing was written)")
         rows, settings, checkpoints = merge(args.folders)

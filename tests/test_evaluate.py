@@ -23,6 +23,8 @@ def check_table_against_runs(out: Path) -> None:
     runs), computed here from the CSV; the average row is the mean of the episode cells."""
     runs = list(csv.DictReader(open(out / "runs.csv")))
     table = list(csv.DictReader(open(out / "table.csv")))
+    header, *rows = list(csv.reader(open(out / "table.csv")))
+    assert all(len(r) == len(header) for r in rows)  # a rectangle: strict CSV readers take it too
     columns = {"Success %": "success", "Collision %": "collision", "Time-out %": "timeout",
                "Time [s]": "time_to_goal", "PL [m]": "path_length", "v_avg [m/s]": "avg_speed",
                "SW_step": "sw_step", "intimate %": "proxemics_intimate", "person coll.": "person_collisions",

@@ -125,6 +125,9 @@ def test_bad_folders_get_one_line_and_nothing_is_overwritten(tmp_path, capsys):
     assert main([str(a), "--out", str(a)]) == 2
     assert capsys.readouterr().err == f"tables: {a}: holds a report already; name another --out (nothing was written)\n"
     assert (a / "table.md").read_text() == before
+    assert main([str(a), "--out", str(tmp_path / "t.md")]) == 2  # a file name, not the report's folder
+    assert capsys.readouterr().err.startswith(f"tables: {tmp_path / 't.md'}: --out is the folder for the new report")
+    assert not (tmp_path / "t.md").exists()
     assert main([str(a), "--out", str(tmp_path / "x"), "--compare-to", "sfw"]) == 2
     assert capsys.readouterr().err == "tables: --compare-to: 'sfw' is not among the runs' methods (dwa)\n"
 

@@ -202,8 +202,8 @@ def write_tables(cfg: EvaluateConfig, rows: list[dict], out_dir: Path, elapsed: 
         w = csv.writer(f)
         w.writerow(["episode", "method", "runs", *titles, *(f"{t} ci_low" for t in titles),
                     *(f"{t} ci_high" for t in titles)])
-        for t in table:
-            w.writerow([t["episode"], t["method"], t["runs"], *(t[k] for k in titles)])
+        for t in table:  # an episode's row has no interval: empty cells, so every row has the header's fields
+            w.writerow([t["episode"], t["method"], t["runs"], *(t[k] for k in titles), *[""] * (2 * len(titles))])
         for a in [*averages, *seeds]:
             w.writerow([a["episode"], a["method"], a["runs"], *(a[k] for k in titles),
                         *(a[f"{k} CI"][0] for k in titles), *(a[f"{k} CI"][1] for k in titles)])
