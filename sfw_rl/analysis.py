@@ -28,6 +28,7 @@ from omegaconf import OmegaConf  # noqa: E402
 from sfw_rl.config import user_message  # noqa: E402
 from sfw_rl.constants import WEIGHT_NAMES  # noqa: E402
 from sfw_rl.envs.trace import EpisodeTrace  # noqa: E402
+from sfw_rl.results.plots import png_path  # noqa: E402
 from sfw_rl.runs.checkpoint import CheckpointError  # noqa: E402
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
@@ -123,12 +124,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("checkpoint", help="training run folder, checkpoints/ folder or .pt file")
     ap.add_argument("--scenario", default="validation", help="scenario group (default: the validation set)")
     ap.add_argument("--runs", type=int, default=1)
-    ap.add_argument("--out", type=Path, default=Path("analysis.png"))
+    ap.add_argument("--out", default="analysis.png", help="the PNG, or a folder to put analysis.png in")
     args = ap.parse_args(argv)
-    if args.out.is_dir():  # a folder: the plot goes inside it, under the default name
-        args.out = args.out / "analysis.png"
-    elif not args.out.suffix:  # matplotlib would add .png itself, and the path printed would not exist
-        args.out = args.out.with_suffix(".png")
+    args.out = png_path(args.out, "analysis.png")
     try:
         result = analyse(args.checkpoint, args.scenario, args.runs)
     except HydraException as e:  # compose() runs outside hydra.main, so no Hydra handler prints it

@@ -20,6 +20,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from sfw_rl.results.plots import png_path  # noqa: E402
 from sfw_rl.runs.checkpoint import CheckpointError, load_checkpoint  # noqa: E402
 
 RATES = ("success", "collision")  # history values in [0, 1], plotted as percentages
@@ -98,15 +99,12 @@ def plot_curves(runs: list[Path], out: Path, key: str = "eval/success", labels: 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m sfw_rl.curves", description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", nargs="+", type=Path, help="training run folders")
-    ap.add_argument("--out", type=Path, default=Path("learning_curve.png"))
+    ap.add_argument("--out", default="learning_curve.png", help="the PNG, or a folder to put learning_curve.png in")
     ap.add_argument("--key", default="eval/success", help="history key to plot: eval/success (default), eval/return, "
                     "eval/collision, train/reward, ... (rates in %%, the rest as logged)")
     ap.add_argument("--labels", nargs="*", help="one legend label per run")
     args = ap.parse_args(argv)
-    if args.out.is_dir():  # a folder: the plot goes inside it, under the default name
-        args.out = args.out / "learning_curve.png"
-    elif not args.out.suffix:  # matplotlib would add .png itself, and the path printed would not exist
-        args.out = args.out.with_suffix(".png")
+    args.out = png_path(args.out, "learning_curve.png")
     if args.labels and len(args.labels) != len(args.runs):
         ap.error(f"--labels: {len(args.labels)} labels for {len(args.runs)} runs")
     try:

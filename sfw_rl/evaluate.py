@@ -196,6 +196,10 @@ def main(dcfg: DictConfig) -> None:
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
         refuse_report_overwrite(out_dir)  # before anything is written (a run-start callback kept .hydra/ off it)
+    except CheckpointError as e:  # the folder is someone's: nothing in it is removed
+        print(f"evaluate: {e}", file=sys.stderr)
+        sys.exit(2)
+    try:
         cfg: EvaluateConfig = OmegaConf.to_object(dcfg)  # type: ignore[assignment]
         cfg.validate()
         main_impl(cfg, out_dir)

@@ -62,8 +62,8 @@ def _rank_all(sweep_dir: Path) -> tuple[list[dict], list[dict]]:
         elif "eval/success" in data:
             overrides_file = hydra_dir / "overrides.yaml"
             overrides = yaml.safe_load(overrides_file.read_text()) if overrides_file.exists() else []
-            own = dict(str(o).split("=", 1) for o in overrides or []
-                       if "=" in str(o) and not str(o).startswith(_SHARED_PREFIXES))
+            own = dict(str(o).lstrip("+").split("=", 1) for o in overrides or []  # +key / ++key: the key
+                       if "=" in str(o) and not str(o).lstrip("+").startswith(_SHARED_PREFIXES))
             trainings.append({"folder": str(summary.parent), "overrides": own,
                               "success": 100.0 * _number(data.get("eval/success")),
                               "return": _number(data.get("eval/return")),
@@ -80,7 +80,7 @@ def _rank_all(sweep_dir: Path) -> tuple[list[dict], list[dict]]:
 
 def reward_swept(jobs: list[dict]) -> bool:
     """Whether the training jobs differ in a reward setting (their returns are then not comparable)."""
-    return any(k.startswith(("reward.", "reward=")) for k in swept_overrides(jobs)) if len(jobs) > 1 else False
+    return any(k == "reward" or k.startswith("reward.") for k in swept_overrides(jobs)) if len(jobs) > 1 else False
 
 
 def _number(value: float | None) -> float:

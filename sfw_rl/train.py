@@ -122,6 +122,10 @@ def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int)
     return cls(fns, policy, weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}, **common)
 
 
+# settings that change the networks' shapes: what a model mismatch most likely comes from
+MODEL_SHAPE = {"agent.hidden", "agent.algorithm", "env.observe_motion", "env.people_observed"}
+
+
 def config_differences(stored_yaml: str, current_yaml: str, sections: tuple[str, ...], most: int = 4) -> list[str]:
     """``key: <stored> in the checkpoint, <current> now`` for the first ``most`` leaf settings under ``sections``
     that differ between a checkpoint's config and this run's: what a refused resume should name."""
@@ -134,12 +138,13 @@ def config_differences(stored_yaml: str, current_yaml: str, sections: tuple[str,
         old, new = yaml.safe_load(stored_yaml) or {}, yaml.safe_load(current_yaml) or {}
     except yaml.YAMLError:
         return []
-    out = []
+    differ = []
     for section in sections:
         a, b = leaves(old.get(section, {}), section), leaves(new.get(section, {}), section)
-        out += [f"{k}: {a.get(k)} in the checkpoint, {b.get(k)} now" for k in sorted(a.keys() | b.keys())
-                if a.get(k) != b.get(k)]
-    return out[:most]
+        differ += [(k, a.get(k), b.get(k)) for k in sorted(a.keys() | b.keys()) if a.get(k) != b.get(k)]
+    differ.sort(key=lambda d: d[0] not in MODEL_SHAPE)  # what makes the networks' shapes differ first (stable)
+    out = [f"{k}: {x} in the checkpoint, {y} now" for k, x, y in differ[:most]]
+    return out + ([f"and {len(differ) - most} more"] if len(differ) > most else [])
 
 
 def to_transitions(batch, gamma: float, multistep: MultiStep | None) -> dict[str, torch.Tensor]:
@@ -331,7 +336,6 @@ class Trainer:
                    "experiment and overrides)" if differ else f"{type(e).__name__}: {str(e).splitlines()[0][:160]}")
             raise CheckpointError(f"{state['_path']}: does not match this model/config ({why})") from None
         self.frames, self.updates = int(state["frames"]), int(state["updates"])
-        self.logger.forget_after(self.frames)  # a run killed after its checkpoint logged steps it will redo
         self.history = json.loads(state["history"])
         self.best = json.loads(state.get("best", "null"))
         self.unfinished = [EvalTask.from_state(t) for t in state.get("pending_evaluations", [])]
@@ -421,6 +425,8 @@ class Trainer:
         if remaining <= 0:
             print(f"nothing to do: {self.frames} frames already trained")
             return {}
+        if cfg.resume:  # a run killed after its checkpoint logged steps (and evaluations) it will do again
+            self.logger.forget_after(self.frames, [(t.prefix, t.frames) for t in self.unfinished])
         if cfg.collector.kind != "single" or cfg.evaluation.background:
             start_worker_server()  # its imports run beside the evaluations before the loop
         if cfg.evaluation.background:

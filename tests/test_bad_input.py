@@ -242,8 +242,8 @@ def test_a_new_run_never_overwrites_an_old_one(tmp_path):
     assert bare.returncode == 2
     line = bare.stderr.strip().splitlines()[-1]
     assert line.startswith(f"checkpoint error: {run / 'checkpoints' / 'latest.pt'}: does not match this model/config "
-                           "(these settings differ from the checkpoint's: agent.batch_size: 32 in the checkpoint, "
-                           "256 now; agent.hidden: [64, 64] in the checkpoint, [256, 256] now;"), line
+                           "(these settings differ from the checkpoint's: agent.hidden: [64, 64] in the checkpoint, "
+                           "[256, 256] now; agent.batch_size: 32 in the checkpoint, 256 now;"), line  # shape first
     after = _digests(run)
     assert {k: v for k, v in after.items() if k in before and k != "train.log"} == \
         {k: v for k, v in before.items() if k != "train.log"}

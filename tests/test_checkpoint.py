@@ -180,8 +180,19 @@ def test_an_evaluation_is_refused_in_a_folder_that_holds_a_report_or_a_run(tmp_p
 
 
 def test_discard_run_dir_takes_a_loggers_empty_tree_but_no_file(tmp_path):
-    from sfw_rl.runs.run_folder import discard_run_dir
+    from sfw_rl.runs.run_folder import discard_run_dir, note_run_folder
 
+    mine = tmp_path / "mine"  # a folder of the user's with empty folders of its own: never removed
+    (mine / "data" / "raw").mkdir(parents=True)
+    (mine / ".hydra").mkdir()
+    discard_run_dir(mine)
+    assert (mine / "data" / "raw").is_dir()
+    there = tmp_path / "there"  # a folder that was there before the run (noted at run start): kept as it is
+    (there / "logs").mkdir(parents=True)
+    note_run_folder(there)
+    (there / ".hydra").mkdir()
+    discard_run_dir(there)
+    assert (there / ".hydra").is_dir()
     run = tmp_path / "run"
     (run / ".hydra").mkdir(parents=True)
     (run / "logs" / "sfw_sac" / "scalars").mkdir(parents=True)
@@ -192,3 +203,22 @@ def test_discard_run_dir_takes_a_loggers_empty_tree_but_no_file(tmp_path):
     (run / "logs" / "sfw_sac" / "a.csv").write_text("1,2\n")  # a logged value: the folder is a run's
     discard_run_dir(run)
     assert (run / "logs" / "sfw_sac" / "a.csv").exists()
+
+
+def test_a_sweep_into_an_earlier_sweeps_folder_is_refused_before_hydra_writes(tmp_path, capsys):
+    """Hydra calls no run-start callback for a sweep and rewrites its jobs' .hydra/ first: the multirun-start
+    callbacks of both apps refuse a sweep folder whose jobs hold reports or runs, in one line, exit 2."""
+    from sfw_rl.runs.hydra_callbacks import KeepOldReportFolder
+
+    sweep = tmp_path / "sw"
+    cfg = OmegaConf.create({"hydra": {"sweep": {"dir": str(sweep)}}})
+    KeepOldRunFolder().on_multirun_start(config=cfg)  # no folder yet
+    (sweep / "0" / ".hydra").mkdir(parents=True)
+    KeepOldReportFolder().on_multirun_start(config=cfg)  # a job folder with Hydra's files only
+    (sweep / "0" / "summary.json").write_text("{}")
+    for callback in (KeepOldRunFolder(), KeepOldReportFolder()):
+        with pytest.raises(SystemExit) as stop:
+            callback.on_multirun_start(config=cfg)
+        assert stop.value.code == 2
+        assert capsys.readouterr().err == (f"error: {sweep}: holds an earlier sweep (e.g. 0/); choose another "
+                                           "hydra.sweep.dir (nothing was written)\n")

@@ -84,6 +84,8 @@ def test_curves_bad_input(tmp_path, capsys):
     (tmp_path / "plots").mkdir()  # a folder: the plot goes inside it, not beside it
     assert curves_main([str(run), "--out", str(tmp_path / "plots")]) == 0
     assert (tmp_path / "plots" / "learning_curve.png").is_file() and not (tmp_path / "plots.png").exists()
+    assert curves_main([str(run), "--out", f"{tmp_path / 'new'}/"]) == 0  # a folder not made yet: made
+    assert (tmp_path / "new" / "learning_curve.png").is_file() and not (tmp_path / "new.png").exists()
     with pytest.raises(SystemExit):
         curves_main([str(run), str(run), "--labels", "one"])
     assert "--labels: 1 labels for 2 runs" in capsys.readouterr().err

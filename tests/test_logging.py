@@ -9,7 +9,6 @@ from pathlib import Path
 import pytest
 
 from sfw_rl.config import LoggerConfig
-from sfw_rl.runs import logging_utils
 from sfw_rl.runs.logging_utils import RunLogger
 
 # a run's logging, in a process of its own that then exits without closing anything (as a run that ends or is
@@ -54,12 +53,18 @@ def test_no_logger_writes_nothing(tmp_path):
 
 
 def test_a_missing_backend_package_is_one_clear_line(tmp_path, monkeypatch):
-    def broken(*args, **kwargs):
-        raise ImportError("torch.utils.tensorboard could not be imported")
-
-    monkeypatch.setattr(logging_utils, "get_logger", broken)
+    monkeypatch.setitem(sys.modules, "torch.utils.tensorboard", None)  # as if tensorboard were not installed
     with pytest.raises(RuntimeError, match=r"^logger=tensorboard: .*`pip install tensorboard`.*logger=csv$"):
         RunLogger(LoggerConfig(backend="tensorboard"), tmp_path)
+    assert not (tmp_path / "logs").exists()
+
+
+def test_nothing_logged_leaves_no_file(tmp_path):
+    """The backend is made at the first value: a run that logs nothing (a finished run resumed) leaves no
+    event file or CSV folder that would keep its run folder from being removed."""
+    for backend in ("csv", "tensorboard"):
+        RunLogger(LoggerConfig(backend=backend), tmp_path).forget_after(10)
+    assert not (tmp_path / "logs").exists() or not any(p.is_file() for p in (tmp_path / "logs").rglob("*"))
 
 
 @pytest.mark.parametrize("backend", ["csv", "tensorboard"])
@@ -82,3 +87,15 @@ def test_a_resumed_run_logs_each_step_once(tmp_path, backend):
     events.Reload()
     assert [(e.step, round(e.value, 6)) for e in events.Scalars("eval/success")] == [(256, 0.1), (512, 0.2),
                                                                                      (768, 0.9)]
+
+
+def test_a_resume_drops_the_rows_of_the_evaluations_it_runs_again(tmp_path):
+    """Background evaluations the checkpoint left pending (eval at 256) were logged by the killed run; the
+    resumed run runs them again, so their rows go too, and only theirs (train/* at 256 stays)."""
+    first = RunLogger(LoggerConfig(backend="csv"), tmp_path)
+    first.log({"eval/success": 0.1, "train/reward": -1.0}, step=256)
+    first.log({"eval/success": 0.2, "train/reward": -2.0}, step=512)
+    RunLogger(LoggerConfig(backend="csv"), tmp_path).forget_after(512, [("eval", 256)])
+    scalars = tmp_path / "logs" / "sfw_sac" / "scalars"
+    assert (scalars / "eval" / "success.csv").read_text().split() == ["512,0.2"]
+    assert (scalars / "train" / "reward.csv").read_text().split() == ["256,-1.0", "512,-2.0"]

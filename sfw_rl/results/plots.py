@@ -25,6 +25,17 @@ if TYPE_CHECKING:
 ROBOT, PEOPLE = (0.85, 0.1, 0.1), (0.1, 0.3, 0.9)  # the trajectory plots' colours
 
 
+def png_path(out: str, default_name: str) -> Path:
+    """Where a plot app's ``--out`` puts the figure: inside a folder (one that exists, or a name ending in
+    ``/``, made now) under ``default_name``; a name without a suffix gets the ``.png`` matplotlib would add
+    (so the path printed is the file written)."""
+    path = Path(out)
+    if out.endswith(("/", "\\")) or path.is_dir():
+        path.mkdir(parents=True, exist_ok=True)
+        return path / default_name
+    return path if path.suffix else path.with_suffix(".png")
+
+
 def proxemics_chart(rows: list[dict], methods: list[str], path: Path) -> None:
     """Grouped bars: % of time in each proxemics band, averaged over all runs of each method."""
     fig, ax = plt.subplots(figsize=(7, 3.5))

@@ -4,8 +4,9 @@ text log (what the run printed, kept in its folder)."""
 from __future__ import annotations
 
 import contextlib
+import math
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
@@ -16,55 +17,75 @@ from sfw_rl.config import LoggerConfig
 
 class RunLogger:
     """Scalars of a run under ``run_dir/logs``: one CSV file per metric (``logger=csv``), a TensorBoard event
-    file (``logger=tensorboard``) or nothing (``logger=none``)."""
+    file (``logger=tensorboard``) or nothing (``logger=none``). The backend is made at the first value, so a
+    run that logs nothing (a finished run resumed, a refused one) leaves no file behind."""
 
     def __init__(self, cfg: LoggerConfig, run_dir: Path):
         self.path = run_dir / "logs"
-        try:
-            self._logger = None if cfg.backend == "none" else get_logger(cfg.backend, logger_name=str(self.path),
-                                                                           experiment_name="sfw_sac")
-        except ImportError as err:  # a broken install: say which package, not TorchRL's import chain
-            raise RuntimeError(f"logger={cfg.backend}: {err}; install the backend's package (`pip install "
-                               f"{cfg.backend}`; sfw_rl's install brings tensorboard) or run with logger=csv") from None
-        # TensorBoard's writer buffers events and flushes every 120 s, and nothing flushes it at exit: a short
-        # run's file stayed empty and a long run lost its last two minutes, so each log call flushes it
-        writer = getattr(self._logger, "experiment", None) if cfg.backend == "tensorboard" else None
-        self._flush = writer.flush if writer is not None else None
+        self.backend = cfg.backend
+        self._logger: Any = None
+        if cfg.backend == "tensorboard":  # a broken install is said now, not at the first value
+            try:
+                import torch.utils.tensorboard  # noqa: F401
+            except ImportError as err:  # say which package, not TorchRL's import chain
+                raise RuntimeError(f"logger={cfg.backend}: {err}; install the backend's package (`pip install "
+                                   f"{cfg.backend}`; sfw_rl's install brings tensorboard) or run with logger=csv"
+                                   ) from None
 
-    def forget_after(self, step: int) -> None:
+    def _backend(self) -> Any:
+        if self._logger is None and self.backend != "none":
+            self._logger = get_logger(self.backend, logger_name=str(self.path), experiment_name="sfw_sac")
+        return self._logger
+
+    def forget_after(self, step: int, redo: Iterable[tuple[str, int]] = ()) -> None:
         """A resumed run continues from its checkpoint's ``step``: what the run logged after it, before it was
-        stopped, is dropped, so each step is logged once (CSV rows cut; TensorBoard told to purge the events
-        after ``step``, as ``SummaryWriter(purge_step=...)`` does)."""
-        if self._logger is None:
+        stopped, is dropped, so each step is logged once. ``redo``: (prefix, step) of the evaluations the
+        checkpoint left unfinished, which the killed run may have logged already and the resumed one runs again.
+        CSV: those rows are cut. TensorBoard: told to purge the events after ``step``, as
+        ``SummaryWriter(purge_step=...)`` does; TensorBoard's fast loader (``--load_fast``, its default where
+        tensorboard-data-server is installed) ignores that, and ``redo`` steps cannot be purged there."""
+        if self.backend == "none":
             return
-        if self._flush is None:  # csv: one "step,value" file per metric
+        if self.backend == "csv":  # one "step,value" file per metric, scalars/<prefix>/<name>.csv
+            again = set(redo)
             for path in self.path.rglob("*.csv"):
+                prefix = path.parent.name
                 lines = path.read_text().splitlines(keepends=True)
-                kept = [ln for ln in lines if not ln.strip() or _step_of(ln) <= step]
+
+                def keep(line: str, prefix: str = prefix) -> bool:
+                    at = _step_of(line)
+                    return not line.strip() or at == -math.inf or (at <= step and (prefix, int(at)) not in again)
+
+                kept = [ln for ln in lines if keep(ln)]
                 if len(kept) != len(lines):
                     path.write_text("".join(kept))
             return
+        if not any(self.path.rglob("events.out.tfevents.*")):  # nothing logged before: nothing to purge
+            return
         from tensorboard.compat.proto.event_pb2 import Event, SessionLog
 
-        writer = self._logger.experiment
+        writer = self._backend().experiment
         # TensorBoard drops the events at and after a restart's step: the checkpoint's own step is kept
         writer.file_writer.add_event(Event(step=step + 1, session_log=SessionLog(status=SessionLog.START)))
         writer.flush()
 
     def log(self, values: dict[str, float], step: int) -> None:
-        if self._logger is None:
+        logger = self._backend()
+        if logger is None:
             return
         for k, v in values.items():
-            self._logger.log_scalar(k, float(v), step=step)
-        if self._flush is not None:
-            self._flush()
+            logger.log_scalar(k, float(v), step=step)
+        if self.backend == "tensorboard":
+            # TensorBoard's writer buffers events and flushes every 120 s, and nothing flushes it at exit: a
+            # short run's file stayed empty and a long run lost its last two minutes
+            logger.experiment.flush()
 
 
 def _step_of(line: str) -> float:
     try:
         return float(line.split(",", 1)[0])
     except ValueError:  # a header or a damaged row: kept
-        return -float("inf")
+        return -math.inf
 
 
 def make_logger(cfg: LoggerConfig, run_dir: Path) -> RunLogger:

@@ -42,17 +42,46 @@ def refuse_report_overwrite(run_dir: Path) -> None:
         raise CheckpointError(f"{run_dir}: already holds {what} ({held[0].name}); choose another hydra.run.dir")
 
 
+_THERE_BEFORE: set[Path] = set()  # run folders that existed before this process's run started
+APP_FOLDERS = ("logs", "checkpoints")  # what the training app makes in its folder before it has run
+
+
+def note_run_folder(run_dir: Path) -> None:
+    """Said by the run-start callbacks, before Hydra makes the folder: a folder that was there already (the
+    user's own, or an old run's) is never removed by :func:`discard_run_dir`."""
+    if run_dir.exists():
+        _THERE_BEFORE.add(run_dir.resolve())
+
+
 def discard_run_dir(run_dir: Path) -> None:
-    """Remove a run folder that holds nothing but Hydra's own files (``.hydra/`` and the app's empty or
-    Hydra-made ``<app>.log``) and folders without a file in them (a logger's empty tree), so bad input, a
-    finished run resumed, or an export written elsewhere, leaves no half run behind."""
+    """Remove a run folder this run made that holds nothing but Hydra's own files (``.hydra/`` and the app's
+    empty or Hydra-made ``<app>.log``) and the app's own folders with no file in them (``logs/``,
+    ``checkpoints/``), so bad input, a finished run resumed, or an export written elsewhere, leaves no half run
+    behind. A folder that was there before the run (:func:`note_run_folder`) is never removed."""
     if not run_dir.is_dir() or Path.cwd().resolve().is_relative_to(run_dir.resolve()):
         return  # (never the folder the app runs in, or one above it)
+    if run_dir.resolve() in _THERE_BEFORE:
+        return
 
     def disposable(p: Path) -> bool:
         if p.name == ".hydra" or (p.is_file() and p.suffix == ".log"):
             return True
-        return p.is_dir() and not any(q.is_file() for q in p.rglob("*"))
+        return p.name in APP_FOLDERS and p.is_dir() and not any(q.is_file() for q in p.rglob("*"))
 
     if all(disposable(p) for p in run_dir.iterdir()):
         shutil.rmtree(run_dir, ignore_errors=True)
+
+
+class SweepFolderTaken(Exception):
+    """A multirun pointed at a sweep folder whose jobs already hold runs or reports."""
+
+
+def refuse_sweep_overwrite(sweep_dir: Path) -> None:
+    """A sweep must not run into the folder of an earlier sweep: Hydra would rewrite its jobs' ``.hydra/``
+    and its ``multirun.yaml`` before any job could refuse (Hydra calls no run-start callback for a sweep)."""
+    if not sweep_dir.is_dir():
+        return
+    taken = sorted(p.parent for name in (*REPORT_FILES, "checkpoints") for p in sweep_dir.glob(f"*/{name}"))
+    if taken:
+        raise SweepFolderTaken(f"{sweep_dir}: holds an earlier sweep (e.g. {taken[0].name}/); choose another "
+                               "hydra.sweep.dir (nothing was written)")
