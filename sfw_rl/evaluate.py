@@ -35,8 +35,8 @@ from sfw_rl.runs.run_folder import discard_run_dir, refuse_report_overwrite
 from sfw_rl.sim.path import PathError
 from sfw_rl.sim.simulator import check_world_scenarios_reachable
 from sfw_rl.sim.world import Scenario, World
-from sfw_rl.worlds.check import scenario_warnings
-from sfw_rl.worlds.generator import resolve_scenarios
+from sfw_rl.worlds.check import scenario_warnings, split_roadmap_problems
+from sfw_rl.worlds.generator import ScenarioGenerator, resolve_scenarios, scenario_config
 
 register()
 __all__ = ["METHODS", "EvaluateConfig", "evaluate_world", "main_impl"]  # the schema lives in config.py
@@ -175,6 +175,11 @@ def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
         check_world_scenarios_reachable(world, scenarios, cfg.sim)
         for line in scenario_warnings(world, scenarios, cfg.sim.robot.radius):  # runs, but says what is off
             print(f"evaluate: warning: {line} (python -m sfw_rl.worlds check)", file=sys.stderr)
+        if scenario_config(cfg.scenario).source == "generator":  # e.g. doors too narrow for generated scenarios
+            gen = ScenarioGenerator(world, scenario_config(cfg.scenario).generator, cfg.sim.robot.radius)
+            for line in split_roadmap_problems(gen):
+                print(f"evaluate: warning: {world.path or world.name}: {line} (python -m sfw_rl.worlds check)",
+                      file=sys.stderr)
     names = [sc.name for _, scenarios in groups for sc in scenarios]
     unknown = [e for e in cfg.plot_episodes if e not in names]
     if unknown:  # refused now, not discovered as a missing plot once every episode has run

@@ -147,3 +147,23 @@ def test_a_scenario_with_problems_runs_with_a_warning_naming_them(tmp_path):
     assert (f"evaluate: warning: {path}: scenarios.through: pedestrian 0: route crosses a wall "
             "(python -m sfw_rl.worlds check)") in r.stderr
     assert len(list(csv.DictReader(open(tmp_path / "out" / "runs.csv")))) == 1
+
+
+@pytest.mark.integration
+def test_a_layout_whose_doors_split_the_generators_roadmap_is_said(tmp_path):
+    """Two rooms joined by a 1.0 m door that the roadmap's clearance does not pass: scenario=layout draws in
+    one room only, and the evaluation says so before it runs (as `worlds check` does)."""
+    import yaml
+
+    rooms = {"name": "two_rooms", "bounds": [0, 0, 12, 6],
+             "walls": [{"points": [[0, 0], [12, 0], [12, 6], [0, 6]], "closed": True},
+                       {"points": [[6, 0], [6, 2.5]]}, {"points": [[6, 3.5], [6, 6]]}],
+             "scenarios": {"door": {"robot": {"start": [2.0, 3.0, 0.0], "goal": [10.0, 3.0]}}}}
+    path = tmp_path / "two_rooms.yaml"
+    path.write_text(yaml.safe_dump(rooms))
+    r = run_eval(tmp_path, "scenario=layout", f"scenario.world={path}", "scenario.num_scenarios=1",
+                 "scenario.generator.min_path_length=2", "methods=[dwa]", "plots=false",
+                 f"hydra.run.dir={tmp_path / 'out'}")
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert (f"evaluate: warning: {path}: scenario generator: draws in 50% of the free space the world's scenarios "
+            "use: its roadmap does not join the rest") in r.stderr
