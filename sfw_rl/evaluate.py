@@ -30,6 +30,7 @@ from sfw_rl.envs.rollout import EpisodeBatch, evaluate_episodes
 from sfw_rl.envs.sfw_env import EnvParts, SFWEnv
 from sfw_rl.results.report import write_report
 from sfw_rl.runs.checkpoint import CheckpointError
+from sfw_rl.runs.logging_utils import echo_stdout_to
 from sfw_rl.runs.policy_io import OBSERVATION_ENV_KEYS, load_policy_and_config
 from sfw_rl.runs.run_folder import discard_run_dir, refuse_report_overwrite
 from sfw_rl.sim.path import PathError
@@ -207,7 +208,8 @@ def main(dcfg: DictConfig) -> None:
     try:
         cfg: EvaluateConfig = OmegaConf.to_object(dcfg)  # type: ignore[assignment]
         cfg.validate()
-        main_impl(cfg, out_dir)
+        with echo_stdout_to(out_dir / "evaluate.log"):  # the folder keeps the report the run printed
+            main_impl(cfg, out_dir)
     except (ValueError, CheckpointError, KeyError, PathError, OmegaConfBaseException) as e:
         discard_run_dir(out_dir)  # refused input leaves no folder of Hydra's files behind
         print(f"evaluate: {user_message(e)}", file=sys.stderr)

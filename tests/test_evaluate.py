@@ -147,6 +147,7 @@ def test_a_scenario_with_problems_runs_with_a_warning_naming_them(tmp_path):
     assert (f"evaluate: warning: {path}: scenarios.through: pedestrian 0: route crosses a wall "
             "(python -m sfw_rl.worlds check)") in r.stderr
     assert len(list(csv.DictReader(open(tmp_path / "out" / "runs.csv")))) == 1
+    assert "report: " in (tmp_path / "out" / "evaluate.log").read_text()  # the folder keeps what it printed
 
 
 @pytest.mark.integration
