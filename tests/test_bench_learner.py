@@ -84,3 +84,14 @@ def test_benchmarks_name_the_cpu_generation(tmp_path):
     assert cpu_model(str(info)) == "AMD EPYC (family 23, model 49)"
     assert cpu_model(str(tmp_path / "missing"))  # falls back to the platform's name
     assert machine()["cpu_capability"] == torch.backends.cpu.get_cpu_capability()
+
+
+def test_bench_train_refuses_a_bad_override_in_one_line(capsys):
+    """As the training app: a key the schema lacks is refused before anything is built or timed."""
+    from sfw_rl.bench.__main__ import main
+
+    with pytest.raises(SystemExit) as stop:
+        main(["train", "--frames", "512", "--override", "+agent.lr_actr=1"])
+    assert stop.value.code == 2
+    assert capsys.readouterr().err == ("bench train: --override: agent.lr_actr: unknown key (the config's schema has "
+                                       "no such setting, so nothing would read it); did you mean agent.lr?\n")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from sfw_rl.bench.common import machine, peak_memory_mb, print_table
 
@@ -54,9 +55,16 @@ def main(argv: list[str] | None = None) -> None:
 
         report(bench_sac(args.device))
     if args.what in ("train", "all"):
-        from sfw_rl.bench.train import bench_train
+        from hydra.errors import HydraException
 
-        report(bench_train(args.device, args.frames, tuple(args.override), args.ratio, args.project))
+        from sfw_rl.bench.train import bench_train
+        from sfw_rl.config import user_message
+
+        try:
+            report(bench_train(args.device, args.frames, tuple(args.override), args.ratio, args.project))
+        except (HydraException, ValueError, KeyError) as e:  # a bad --override: one line, as the training app
+            print(f"bench train: --override: {user_message(e)}", file=sys.stderr)
+            sys.exit(2)
     if args.what == "checkpoint":
         from sfw_rl.bench.checkpoint import bench_checkpoint
 

@@ -63,7 +63,7 @@ def bench_train(device: str = "cpu", frames: int = 4096, overrides: tuple[str, .
     from hydra import compose, initialize_config_dir
     from omegaconf import OmegaConf
 
-    from sfw_rl.config import register
+    from sfw_rl.config import register, validate_train
     from sfw_rl.train import Trainer
 
     register()
@@ -82,6 +82,7 @@ def bench_train(device: str = "cpu", frames: int = 4096, overrides: tuple[str, .
     with initialize_config_dir(str(conf), version_base="1.3"):
         dcfg = compose("train", overrides=[*base, *overrides])
     cfg = OmegaConf.to_object(dcfg)
+    validate_train(cfg)  # as the training app: a typo'd --override key or rows that do not split are refused
     extra: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
