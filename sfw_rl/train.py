@@ -226,6 +226,7 @@ class Trainer:
         # in flight, to submit again
         self.background: BackgroundEvaluator | None = None
         self.unfinished: list[EvalTask] = []
+        self.finishing = False  # resumed after all its frames, its final evaluation not done (restore)
 
     # -------------------------------------------------------------- pieces
 
@@ -320,13 +321,19 @@ class Trainer:
     def restore(self, run: Path) -> None:
         folder = resolve_checkpoint(run)
         state = load_checkpoint(folder)
+        trained = int(state["frames"]) >= self.cfg.collector.total_frames
+        # a run stopped during its last batch checkpoints at total_frames with its final evaluation (and maybe
+        # background ones) not done and no summary.json: resuming it finishes it instead of "nothing to do"
+        run_folder = (folder if folder.is_dir() else folder.parent).parent
+        self.finishing = trained and (bool(state.get("pending_evaluations"))
+                                      or not (run_folder / "summary.json").exists())
         algorithm = state.get("algorithm", "sac")
         if algorithm != self.cfg.agent.algorithm:
             raise CheckpointError(f"{state['_path']}: trained with agent.algorithm={algorithm}, this run is "
                                   f"{self.cfg.agent.algorithm}")
         try:
             self.algo.load_state_dict(state["agent"])
-            if self.buffer is not None and int(state["frames"]) < self.cfg.collector.total_frames:
+            if self.buffer is not None and (not trained or self.finishing):
                 self.buffer.restore(folder / "buffer", state["buffer"])  # (a finished run copies no buffer)
         except ReplayBufferError as e:
             raise CheckpointError(str(e)) from None
@@ -342,7 +349,7 @@ class Trainer:
         torch.set_rng_state(state["torch_rng"])
         if "cuda_rng" in state and torch.cuda.is_available():
             torch.cuda.set_rng_state(state["cuda_rng"])
-        if self.frames >= self.cfg.collector.total_frames:
+        if trained and not self.finishing:
             return
         if self.buffer is not None and len(self.buffer) != int(state["buffer_size"]):
             raise CheckpointError(f"{folder / 'buffer'}: holds {len(self.buffer)} transitions, the checkpoint "
@@ -422,9 +429,12 @@ class Trainer:
         if cfg.resume:
             self.restore(Path(cfg.resume))
         remaining = cfg.collector.total_frames - self.frames
-        if remaining <= 0:
+        if remaining <= 0 and not self.finishing:
             print(f"nothing to do: {self.frames} frames already trained")
             return {}
+        if remaining <= 0:
+            print(f"finishing: {self.frames} frames already trained; the final evaluation and summary are still to do")
+            remaining = 0
         if cfg.resume:  # a run killed after its checkpoint logged steps (and evaluations) it will do again
             self.logger.forget_after(self.frames, [(t.prefix, t.frames) for t in self.unfinished])
         if cfg.collector.kind != "single" or cfg.evaluation.background:
@@ -440,15 +450,25 @@ class Trainer:
                 self.background = None
 
     def train(self, remaining: int) -> dict:
-        """The loop of :meth:`run`: collect, learn, evaluate, checkpoint; then the final evaluation."""
-        cfg = self.cfg
+        """The loop of :meth:`run`: collect, learn, evaluate, checkpoint; then the final evaluation (only
+        that, for a run resumed after all its frames: ``remaining`` 0)."""
         self.start_evaluations()
+        start, last_eval = time.perf_counter(), {}
+        evaluated_at = -1  # frames of the latest periodic evaluation (the final one reuses it when they match)
+        if remaining > 0:
+            last_eval, evaluated_at = self.loop(remaining, start)
+        return self.finish(start, last_eval, evaluated_at)
+
+    def loop(self, remaining: int, start: float) -> tuple[dict, int]:
+        """Collect ``remaining`` frames, learning, evaluating and checkpointing as they come; a stop signal
+        checkpoints and exits. Returns the latest evaluation's metrics and its frames (-1: none)."""
+        cfg = self.cfg
         collector = make_collector(cfg, self.parts, self.policy, remaining)
         evals, ckpts = Every(cfg.evaluation.every_frames, self.frames), Every(cfg.checkpoint_every_frames, self.frames)
         progress = Progress(cfg, self.frames)
         recent = RecentSuccess()
-        start, last_eval = time.perf_counter(), {}
-        evaluated_at = -1  # frames of the latest periodic evaluation (the final one reuses it when they match)
+        last_eval: dict = {}
+        evaluated_at = -1
         stop = StopFlag()
         try:
             for batch in collector:
@@ -485,6 +505,10 @@ class Trainer:
             print(f"{name}: stopped at {self.frames} frames; checkpoint {ckpt}; resume with resume={self.run_dir}",
                   file=sys.stderr)
             sys.exit(128 + stop.signum)
+        return last_eval, evaluated_at
+
+    def finish(self, start: float, last_eval: dict, evaluated_at: int) -> dict:
+        """The final evaluation, checkpoint and summary.json."""
         # the final evaluation: the periodic one when the last batch ended on an evaluation period (the same
         # weights and episodes, so the same metrics), else a new one
         if self.background is not None:  # the worker has compiled its planner already: the final one there too

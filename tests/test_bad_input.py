@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import hashlib
+import json
 import os
 import re
 import subprocess
@@ -248,6 +249,12 @@ def test_a_new_run_never_overwrites_an_old_one(tmp_path):
     assert {k: v for k, v in after.items() if k in before and k != "train.log"} == \
         {k: v for k, v in before.items() if k != "train.log"}
     assert any(k.startswith(".hydra/resumed/") and k.endswith("config.yaml") for k in after)
+    # a run stopped during its last batch checkpoints at total_frames without its summary.json: resuming it
+    # finishes it (the final evaluation, checkpoint and summary) instead of "nothing to do" for ever
+    (run / "summary.json").unlink()
+    finish = _run(tmp_path, "sfw_rl.train", *small, f"resume={run}")
+    assert finish.returncode == 0 and "finishing: 64 frames already trained" in finish.stdout, finish.stderr[-2000:]
+    assert json.loads((run / "summary.json").read_text())["frames"] == 64
 
 
 @pytest.mark.integration
