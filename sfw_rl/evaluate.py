@@ -172,12 +172,13 @@ def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
                                  f"settings than {cfg.policy_paths()[0]}; evaluate them in separate runs")
     start = time.perf_counter()
     groups = resolve_scenarios(cfg.scenario, cfg.sim.robot.radius)
+    drawn = scenario_config(cfg.scenario)
     for world, scenarios in groups:  # a walled-off goal of a world file: refused before any episode runs
         check_world_scenarios_reachable(world, scenarios, cfg.sim)
         for line in scenario_warnings(world, scenarios, cfg.sim.robot.radius):  # runs, but says what is off
             print(f"evaluate: warning: {line} (python -m sfw_rl.worlds check)", file=sys.stderr)
-        if scenario_config(cfg.scenario).source == "generator":  # e.g. doors too narrow for generated scenarios
-            gen = ScenarioGenerator(world, scenario_config(cfg.scenario).generator, cfg.sim.robot.radius)
+        if drawn.source == "generator":  # e.g. doors too narrow for generated scenarios
+            gen = ScenarioGenerator(world, drawn.generator, cfg.sim.robot.radius)
             for line in split_roadmap_problems(gen):
                 print(f"evaluate: warning: {world.path or world.name}: {line} (python -m sfw_rl.worlds check)",
                       file=sys.stderr)

@@ -71,11 +71,16 @@ def _rank_all(sweep_dir: Path) -> tuple[list[dict], list[dict]]:
                               "baseline": 100.0 * _number(data.get("baseline_sfw/success")),
                               "frames": data.get("frames")})
     evals.sort(key=lambda j: (-j["success"], j["time"]))
-    if reward_swept(trainings):
-        trainings.sort(key=lambda j: (-_key(j["success"]), j["time"]))
-    else:
-        trainings.sort(key=lambda j: (-_key(j["success"]), -_key(j["return"])))
+    trainings.sort(key=training_rank(trainings))
     return evals, trainings
+
+
+def training_rank(jobs: list[dict]):
+    """The sort key of training jobs, best first: success, then return, or time to goal where the jobs differ
+    in a reward setting; two jobs with equal keys tie."""
+    if reward_swept(jobs):
+        return lambda j: (-_key(j["success"]), j["time"])
+    return lambda j: (-_key(j["success"]), -_key(j["return"]))
 
 
 def reward_swept(jobs: list[dict]) -> bool:
@@ -120,8 +125,8 @@ def _print_training(jobs: list[dict]) -> None:
     if by_time:
         print("\n(ties on success broken by time to goal: the jobs differ in reward settings, so their returns are "
               "on different scales)")
-    key = (lambda j: (j["success"], j["time"])) if by_time else (lambda j: (j["success"], j["return"]))
-    tied = [j for j in jobs if key(j) == key(jobs[0])] if not math.isnan(jobs[0]["success"]) else jobs
+    key = training_rank(jobs)
+    tied = [j for j in jobs if key(j) == key(jobs[0])]
     if len(tied) > 1:
         print(f"\nno best (validation): {len(tied)} jobs tie at {_fmt(jobs[0]['success'], 1)}% success"
               f"{'' if by_time else ' and the same return'}; evaluate them on more episodes")

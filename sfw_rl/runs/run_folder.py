@@ -34,12 +34,15 @@ def refuse_report_overwrite(run_dir: Path) -> None:
     """An evaluation must not write into a folder that holds another evaluation's report or a training run
     (``hydra.run.dir`` set to an old folder): its runs.csv, summary.json and ``.hydra/`` config would be
     replaced, and the old folder's plots would stay beside the new numbers."""
-    held = [run_dir / n for n in REPORT_FILES if (run_dir / n).exists()]
-    if (run_dir / "checkpoints").is_dir():
-        held.append(run_dir / "checkpoints")
+    held = _held(run_dir)
     if held:
-        what = "a training run" if held[-1].name == "checkpoints" else "an evaluation"
+        what = "a training run" if held[0].name == "checkpoints" else "an evaluation"
         raise CheckpointError(f"{run_dir}: already holds {what} ({held[0].name}); choose another hydra.run.dir")
+
+
+def _held(folder: Path) -> list[Path]:
+    """What makes a folder an earlier run's or report's: a training run's checkpoints/ (first), a report's files."""
+    return [p for p in (folder / "checkpoints", *(folder / n for n in REPORT_FILES)) if p.exists()]
 
 
 _THERE_BEFORE: set[Path] = set()  # run folders that existed before this process's run started
@@ -81,7 +84,7 @@ def refuse_sweep_overwrite(sweep_dir: Path) -> None:
     and its ``multirun.yaml`` before any job could refuse (Hydra calls no run-start callback for a sweep)."""
     if not sweep_dir.is_dir():
         return
-    taken = sorted(p.parent for name in (*REPORT_FILES, "checkpoints") for p in sweep_dir.glob(f"*/{name}"))
+    taken = sorted(job for job in sweep_dir.iterdir() if job.is_dir() and _held(job))
     if taken:
         raise SweepFolderTaken(f"{sweep_dir}: holds an earlier sweep (e.g. {taken[0].name}/); choose another "
                                "hydra.sweep.dir (nothing was written)")

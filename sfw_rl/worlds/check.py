@@ -148,8 +148,7 @@ def bounds_problems(world: World) -> list[str]:
         problems.append(f"bounds: {int(outside.sum())} wall or box corner(s) lie outside the bounds "
                         f"[{x0:g}, {y0:g}, {x1:g}, {y1:g}], e.g. ({x:g}, {y:g}): the bounds cut the layout")
     if len(circles):
-        out = ((circles[:, 0] - circles[:, 2] < x0) | (circles[:, 0] + circles[:, 2] > x1)
-               | (circles[:, 1] - circles[:, 2] < y0) | (circles[:, 1] + circles[:, 2] > y1))
+        out = ~world.inside_bounds(circles[:, :2], circles[:, 2])  # each circle's radius as its margin
         if out.any():
             cx, cy, r = circles[int(np.flatnonzero(out)[0])]
             problems.append(f"bounds: {int(out.sum())} circle(s) reach outside the bounds, e.g. centre "

@@ -337,7 +337,10 @@ def free_cells(occ: OccupancyMap, regions: list[np.ndarray] | None = None) -> Ca
         out = np.zeros(len(xy), dtype=bool)
         out[inside] = occ.free[row[inside], col[inside]]
         if polygons is not None:
-            out &= np.any([poly.contains_points(xy) for poly in polygons], axis=0) if polygons else False
+            in_region = np.zeros(len(xy), dtype=bool)
+            for poly in polygons:
+                in_region |= poly.contains_points(xy)
+            out &= in_region
         return out
 
     return mark
