@@ -60,6 +60,17 @@ def test_export_matches_the_torch_actor_on_raw_observations(run, tmp_path, fmt):
     assert np.ptp(got, axis=0).min() > 0.05  # the observation matters: not a constant
 
 
+def test_a_model_of_the_other_format_left_by_an_earlier_export_is_kept_and_named(run, tmp_path):
+    """policy.json describes one model file; an older policy.onnx beside a new policy.pt would look current
+    to a deployment that picks files by name, so the summary names it (and nothing is deleted)."""
+    first = export(ExportConfig(checkpoint=str(run), format="onnx", check=0), tmp_path)
+    assert "stale" not in first
+    second = export(ExportConfig(checkpoint=str(run), format="torchscript", check=0), tmp_path)
+    assert (tmp_path / "policy.onnx").exists() and (tmp_path / "policy.pt").exists()
+    assert "policy.onnx" in second["stale"] and "policy.pt" in second["stale"]
+    assert json.loads((tmp_path / "policy.json").read_text())["model"] == "policy.pt"
+
+
 def test_sidecar_layout_and_nav2_fragments(run, tmp_path):
     export(ExportConfig(checkpoint=str(run), format="torchscript", check=0), tmp_path)
     meta = json.loads((tmp_path / "policy.json").read_text())

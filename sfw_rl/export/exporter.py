@@ -279,6 +279,10 @@ def export(cfg: ExportConfig, out_dir: Path) -> dict:
         (nav2 / f"{name}.yaml").write_text(nav2_params(w, f"sfw_rl static baseline '{name}' as SFW controller "
                                                              "weights (nav2 params fragment)"))
     summary = {"model": str(path), "sidecar": str(out_dir / "policy.json"), "nav2": str(nav2)}
+    other = out_dir / ("policy.pt" if cfg.format == "onnx" else "policy.onnx")
+    if other.exists():  # an earlier export's model: kept (never delete a user's file), but no longer described
+        summary["stale"] = (f"{other} is from an earlier export and does not match policy.json, which now "
+                            f"describes {path.name}; delete it or export into a folder of its own")
     if cfg.check:
         summary["max_abs_diff"] = parity(actor, out_dir / "policy.json", spec, cfg.check)
     return summary
