@@ -36,8 +36,8 @@ from sfw_rl.runs.run_folder import discard_run_dir, refuse_report_overwrite
 from sfw_rl.sim.path import PathError
 from sfw_rl.sim.simulator import check_world_scenarios_reachable
 from sfw_rl.sim.world import Scenario, World
-from sfw_rl.worlds.check import scenario_warnings, split_roadmap_problems
-from sfw_rl.worlds.generator import ScenarioGenerator, resolve_scenarios, scenario_config
+from sfw_rl.worlds.check import scenario_warnings
+from sfw_rl.worlds.generator import resolve_scenarios
 
 register()
 __all__ = ["METHODS", "EvaluateConfig", "evaluate_world", "main_impl"]  # the schema lives in config.py
@@ -151,8 +151,8 @@ def adopt_policy_observation(cfg: EvaluateConfig, trained: dict, quiet: bool = F
             changed.append(f"env.{key}")
             setattr(cfg.env, key, type(getattr(cfg.env, key))(value))
     if changed and not quiet:
-        print(f"evaluate: note: sfw_sac's checkpoint was trained with other {', '.join(changed)} than this "
-              "config's; the env uses the checkpoint's (the static methods' weights are not affected)",
+        print(f"evaluate: note: sfw_sac runs with its checkpoint's {', '.join(changed)}, the ones it was trained "
+              "with, in place of this config's (as intended; the static methods' weights are not affected)",
               file=sys.stderr)
 
 
@@ -171,17 +171,13 @@ def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
                 raise ValueError(f"checkpoints: {path} was trained with other weight ranges or observation "
                                  f"settings than {cfg.policy_paths()[0]}; evaluate them in separate runs")
     start = time.perf_counter()
-    groups = resolve_scenarios(cfg.scenario, cfg.sim.robot.radius)
-    drawn = scenario_config(cfg.scenario)
+    notes: list[str] = []  # e.g. doors too narrow for generated scenarios (kept with a set read from disk)
+    groups = resolve_scenarios(cfg.scenario, cfg.sim.robot.radius, notes=notes)
     for world, scenarios in groups:  # a walled-off goal of a world file: refused before any episode runs
         check_world_scenarios_reachable(world, scenarios, cfg.sim)
-        for line in scenario_warnings(world, scenarios, cfg.sim.robot.radius):  # runs, but says what is off
-            print(f"evaluate: warning: {line} (python -m sfw_rl.worlds check)", file=sys.stderr)
-        if drawn.source == "generator":  # e.g. doors too narrow for generated scenarios
-            gen = ScenarioGenerator(world, drawn.generator, cfg.sim.robot.radius)
-            for line in split_roadmap_problems(gen):
-                print(f"evaluate: warning: {world.path or world.name}: {line} (python -m sfw_rl.worlds check)",
-                      file=sys.stderr)
+        notes += scenario_warnings(world, scenarios, cfg.sim.robot.radius)  # runs, but says what is off
+    for line in notes:
+        print(f"evaluate: warning: {line} (python -m sfw_rl.worlds check)", file=sys.stderr)
     names = [sc.name for _, scenarios in groups for sc in scenarios]
     unknown = [e for e in cfg.plot_episodes if e not in names]
     if unknown:  # refused now, not discovered as a missing plot once every episode has run

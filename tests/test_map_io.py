@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -401,3 +402,27 @@ def test_a_map_file_given_as_a_world_says_to_import_it(tmp_path):
                                         rf"file: make a world of it with `python -m sfw_rl.worlds import-map "
                                         rf"{re.escape(str(path))} --out <world.yaml>`$"):
         load_world(path)
+
+
+def test_a_map_too_large_for_a_fine_roadmap_gets_its_placeholder_from_a_coarser_one(tmp_path, monkeypatch,
+                                                                                    capsys):
+    """The placeholder only needs a long route, so a map whose 0.5 m roadmap would take minutes (or be refused)
+    gets a coarser one instead of a traceback; the node limits are lowered here to make a small map 'large'."""
+    from sfw_rl.worlds import generator
+
+    img = np.full((130, 170), UNKNOWN, dtype=np.uint8)
+    img[3:127, 3:167] = OCCUPIED
+    img[5:125, 5:165] = FREE  # an 8 x 6 m room: ~150 nodes 0.6 m from its walls at 0.5 m
+    path = _write_map(tmp_path, img)
+    monkeypatch.setattr(generator, "_ROADMAP_WARN_NODES", 40)
+    monkeypatch.setattr(generator, "_ROADMAP_MAX_NODES", 80)
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        assert main(["import-map", str(path), "--out", str(tmp_path / "w.yaml")]) == 0
+    assert not [w for w in record if "roadmap" in str(w.message)]  # never built at the size that costs minutes
+    (sc,) = yaml.safe_load((tmp_path / "w.yaml").read_text())["scenarios"].values()
+    length = math.dist(sc["robot"]["start"][:2], sc["robot"]["goal"])
+    assert length > 5.0, sc  # still across the room (its diagonal inside the clearance is ~8.3 m)
+    assert "Placeholder: the longest roadmap route" in capsys.readouterr().err
+    world = parse_world(yaml.safe_load((tmp_path / "w.yaml").read_text()))
+    assert generator.coarse_enough_spacing(world, 0.6) > 0.5

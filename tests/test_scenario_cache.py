@@ -150,3 +150,37 @@ def test_processes_starting_together_generate_a_set_once(cache, tmp_path):
     assert log.read_text().count("generated") == 1
     assert outs[0] == outs[1] and "[" in outs[0]
     assert len(list(cache.glob("default-2-0-*.json"))) == 1
+
+
+def test_a_split_roadmap_is_said_again_when_the_set_is_read_back(cache, tmp_path, monkeypatch):
+    """Finding that narrow doors split the generator's roadmap needs the roadmap, whose all-pairs table takes
+    minutes on a large world; so the finding is kept with the set, and a set read back from disk says it
+    without building the roadmap again."""
+    import yaml
+
+    from sfw_rl.worlds import generator
+
+    rooms = {"name": "two_rooms", "bounds": [0, 0, 12, 6],
+             "walls": [{"points": [[0, 0], [12, 0], [12, 6], [0, 6]], "closed": True},
+                       {"points": [[6, 0], [6, 2.5]]}, {"points": [[6, 3.5], [6, 6]]}],  # a 1.0 m door
+             "scenarios": {"door": {"robot": {"start": [2.0, 3.0, 0.0], "goal": [10.0, 3.0]}}}}
+    path = tmp_path / "two_rooms.yaml"
+    path.write_text(yaml.safe_dump(rooms))
+    cfg = ScenarioConfig(world=str(path), num_scenarios=2, seed=1, include_world_scenarios=False,
+                         generator=GeneratorConfig(holdout=[], min_path_length=2.0))
+    made: list[str] = []
+    first = resolve_scenarios(cfg, notes=made)[0][1]
+    assert len(made) == 1 and made[0].startswith(f"{path}: scenario generator: draws in 50% of the free space")
+
+    def no_roadmap(*args, **kwargs):
+        raise AssertionError("the roadmap was built again")
+
+    monkeypatch.setattr(generator, "_build_roadmap", no_roadmap)
+    again: list[str] = []
+    assert resolve_scenarios(cfg, notes=again)[0][1] == first  # a fresh World: nothing held in memory
+    assert again == made
+    fine: list[str] = []
+    monkeypatch.undo()
+    monkeypatch.setenv("SFW_RL_CACHE_DIR", str(tmp_path))
+    resolve_scenarios(CFG, notes=fine)
+    assert fine == []  # the paper's training world: one connected roadmap

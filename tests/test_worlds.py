@@ -541,3 +541,70 @@ def test_check_reports_a_roadmap_split_by_a_narrow_door(capsys, tmp_path):
     assert out[1].startswith("  scenario generator: draws in 50% of the free space the world's scenarios use: its "
                              "roadmap does not join the rest, through openings narrower than 1.2 m "
                              "(2 x scenario.generator.node_clearance"), out
+    # the setting the line names, given to check: a 0.45 m clearance joins the 1.0 m door
+    assert main(["check", "--seconds", "1", "--node-clearance", "0.45", str(tmp_path / "two_rooms.yaml")]) == 0
+    assert capsys.readouterr().out.startswith("two_rooms: ok")
+
+
+def _door_world(centre: float, width: float) -> dict:
+    """Two 8 x 4 m rooms, one above the other, joined by one door in the thin wall at y = 4."""
+    return {"name": "door", "bounds": [0, 0, 8, 8],
+            "walls": [{"points": [[0, 0], [8, 0], [8, 8], [0, 8]], "closed": True},
+                      {"points": [[0, 4], [centre - width / 2, 4]]}, {"points": [[centre + width / 2, 4], [8, 4]]}],
+            "scenarios": {"through": {"robot": {"start": [1.5, 1.5, 0.0], "goal": [6.5, 6.5]}}}}
+
+
+@pytest.mark.parametrize("centre", [4.0, 4.1, 4.25, 4.4])
+def test_a_door_wider_than_the_clearance_joins_the_roadmap_wherever_it_lies_on_the_grid(centre):
+    """A 1.4 m door keeps 0.6 m clearance only within 0.1 m of its centre, where the 0.5 m grid's edges
+    pass at some positions only (at x = 4.0 none does); bridges between the grid's parts join it at every
+    one, and generated scenarios then cross it."""
+    from sfw_rl.worlds.generator import split_roadmap_problems
+
+    world = parse_world(_door_world(centre, 1.4))
+    gen = ScenarioGenerator(world, GeneratorConfig(holdout=[], min_path_length=3.0))
+    assert gen.roadmap.cut_off == 0 and split_roadmap_problems(gen) == []
+    above = gen.roadmap.nodes[:, 1] > 4
+    assert 0.4 < above.mean() < 0.6  # both rooms' nodes are kept
+    crossing = [s for s in gen.sample(24, seed=0) if (s.start[1] - 4) * (s.goal[1] - 4) < 0]
+    assert len(crossing) >= 4
+
+
+def test_bridges_keep_the_clearance_and_leave_a_connected_roadmap_as_it_was():
+    """A roadmap in one part gets no bridge column (so the repository's generated sets are unchanged); a
+    1.0 m door, narrower than twice the clearance, stays split: no straight edge keeps 0.6 m through it; and
+    every bridge of a split one keeps the clearance along its whole length."""
+    from sfw_rl.worlds.generator import _SAMPLE_STEP
+
+    assert ScenarioGenerator(load_world("paper_train")).roadmap.neighbours.shape[1] == 8
+    assert ScenarioGenerator(parse_world(_door_world(4.0, 1.0)), GeneratorConfig(holdout=[])).roadmap.cut_off > 0
+    world = parse_world(_door_world(4.0, 1.4))
+    rm = ScenarioGenerator(world, GeneratorConfig(holdout=[])).roadmap
+    a, slot = np.nonzero(rm.neighbours[:, 8:] >= 0)
+    assert len(a) > 0
+    b = rm.neighbours[a, 8 + slot]
+    t = np.linspace(0, 1, int(np.ceil(2.7 / _SAMPLE_STEP)) * 4)[None, :, None]
+    samples = rm.nodes[a][:, None] + t * (rm.nodes[b] - rm.nodes[a])[:, None]
+    assert world.clearance(samples).min() >= 0.6 - 1e-9
+    assert np.allclose(rm.weights[a, 8 + slot], np.linalg.norm(rm.nodes[b] - rm.nodes[a], axis=1))
+    assert (rm.neighbours[b][:, 8:] == a[:, None]).any(1).all()  # from both ends
+
+
+def test_a_time_limit_shorter_than_driving_the_path_is_a_problem(capsys, tmp_path):
+    """A hand-made scenario whose time limit is below the nominal drive of its global path (0.45 m/s after
+    a 1 s start) times out for every method whatever the people do: validate_scenario and `worlds check` name
+    it with the numbers."""
+    world = parse_world(_door_world(4.25, 1.6))
+    planner = GridPlanner(build_world_tensors(world), ROBOT_RADIUS)
+    sc = world.scenarios["through"]
+    length = Polyline(planner.plan(np.asarray(sc.start[:2]), np.asarray(sc.goal))).length
+    drive = 1.0 + length / 0.45
+    assert validate_scenario(world, replace(sc, time_limit=drive + 0.5), planner) == []
+    (problem,) = validate_scenario(world, replace(sc, time_limit=drive - 0.5), planner)
+    assert problem == (f"time_limit {drive - 0.5:g} s is shorter than driving its global path ({length:.1f} m at "
+                       f"the nominal 0.45 m/s after 1 s: {drive:.0f} s)")
+    d = _door_world(4.25, 1.6)
+    d["scenarios"]["through"]["time_limit"] = 10
+    (tmp_path / "short.yaml").write_text(yaml.safe_dump(d))
+    assert main(["check", "--seconds", "1", "--no-generator", str(tmp_path / "short.yaml")]) == 1
+    assert "  through: time_limit 10 s is shorter than driving its global path" in capsys.readouterr().out

@@ -44,13 +44,18 @@ def spec_bounds(action_spec: Bounded) -> tuple[torch.Tensor, torch.Tensor]:
     return low, high
 
 
+# the pre-tanh std's floor: biased_softplus (TorchRL's default scale map) is already >= 0.01, so scale_lb names
+# that floor (a lower one would never act)
+_SCALE_FLOOR = 0.01
+
+
 def make_actor(obs_size: int, action_spec: Bounded, cfg: AgentConfig, return_log_prob: bool = False
                ) -> ProbabilisticActor:
     """Gaussian actor squashed into the weight ranges (TanhNormal between the spec's bounds); PPO's
     collectors also record each action's log-probability (``return_log_prob``)."""
     n_act = action_spec.shape[-1]
     net = nn.Sequential(MLP(in_features=obs_size, out_features=2 * n_act, num_cells=list(cfg.hidden),
-                            activation_class=nn.ReLU), NormalParamExtractor(scale_lb=1e-4))
+                            activation_class=nn.ReLU), NormalParamExtractor(scale_lb=_SCALE_FLOOR))
     module = TensorDictModule(net, in_keys=["observation"], out_keys=["loc", "scale"])
     low, high = spec_bounds(action_spec)
     return ProbabilisticActor(

@@ -13,7 +13,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from .geometry import distance_to_segments, nearest_on_segments
+from .geometry import distance_to_segments, nearest_on_segments, segment_distances
 from .world import World
 
 
@@ -84,6 +84,37 @@ def obstacle_distance(points: Tensor, segments: Tensor, circles: Tensor) -> Tens
     return d
 
 
+_TILE = 128  # cells a side of the distance field's tiles (6.4 m at 0.05 m)
+
+
+def _tiled_distance(centres: Tensor, segments: Tensor, circles: Tensor) -> Tensor:
+    """:func:`obstacle_distance` of every cell centre [H,W,2] -> [H*W], a tile of cells at a time against only
+    the segments and circles that can be nearest to one of its cells.
+
+    Why: every cell against every segment costs cells x segments (an imported 100 x 75 m map: 3M cells x 785
+    segments, ~3 minutes per process). Distances change by at most the tile's half-diagonal across the tile, so
+    an obstacle whose distance from the tile's centre, less the half-diagonal, exceeds the nearest one's plus
+    the half-diagonal is nearer to none of its cells. Dropping it leaves every cell's minimum, computed by the
+    same operations on the same values, bit for bit what the full comparison gives (a 1 mm margin keeps the
+    test conservative)."""
+    h, w = centres.shape[:2]
+    if segments.shape[0] + circles.shape[0] == 0:
+        return obstacle_distance(centres.reshape(-1, 2), segments, circles)
+    flat = torch.empty(h * w, dtype=centres.dtype, device=centres.device)  # flat, as before: the field is a
+    out = flat.view(h, w)  # view of a 1-D tensor in every world (a compiled planner's guards see its base)
+    for r0 in range(0, h, _TILE):
+        for c0 in range(0, w, _TILE):
+            tile = centres[r0:r0 + _TILE, c0:c0 + _TILE]
+            middle = (tile[0, 0] + tile[-1, -1]) / 2
+            reach = float(torch.linalg.vector_norm(tile[-1, -1] - tile[0, 0])) / 2 + 1e-3
+            d_seg = segment_distances(middle, segments)  # [S]
+            d_circ = (torch.linalg.vector_norm(middle - circles[:, :2], dim=-1) - circles[:, 2]).clamp(min=0.0)
+            bound = torch.cat((d_seg, d_circ)).min() + 2 * reach
+            out[r0:r0 + _TILE, c0:c0 + _TILE] = obstacle_distance(tile, segments[d_seg <= bound],
+                                                                  circles[d_circ <= bound])
+    return flat
+
+
 def build_world_tensors(world: World, device: torch.device | str = "cpu", resolution: float = 0.05,
                         dtype: torch.dtype = torch.float32) -> WorldTensors:
     """Move a world's geometry to ``device`` and precompute its distance field (cached per world)."""
@@ -106,9 +137,9 @@ def build_world_tensors(world: World, device: torch.device | str = "cpu", resolu
             members = np.nonzero(groups == g)[0]
             table[row, : len(members)] = members
         wt.group_table = torch.as_tensor(table, device=device)
-    centres = wt.cell_centres().reshape(-1, 2)
-    chunks = [obstacle_distance(c, segs, circles) for c in centres.split(16384)]
-    distance = torch.cat(chunks)
+    centres = wt.cell_centres()
+    distance = _tiled_distance(centres, segs, circles)
+    centres = centres.reshape(-1, 2)
     if len(world.boxes):  # a box's inside is solid, not free space far from its edges
         solid = torch.as_tensor(world.inside_solid(centres.cpu().double().numpy()), device=device)
         distance = torch.where(solid, torch.zeros_like(distance), distance)

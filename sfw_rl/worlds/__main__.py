@@ -3,7 +3,7 @@ export-map``.
 
     list [PATH ...]                        the worlds in worlds/ (or in the given files and folders) and their
                                            scenarios, with descriptions
-    check [PATH ...] [--seconds S] [--no-generator]
+    check [PATH ...] [--seconds S] [--no-generator] [--node-spacing M] [--node-clearance M]
                                            what the worlds' hand-made scenarios would get wrong (invalid
                                            starts, goals and routes; people who never reach a waypoint or
                                            get stuck; a layout the generator cannot draw in); status 1 if any
@@ -30,6 +30,7 @@ from omegaconf import OmegaConf
 
 from sfw_rl.sim.world import WORLDS_DIR, World, WorldError, load_world
 
+from .config import GeneratorConfig
 from .generator import PAPER_EPISODES, ScenarioGenerator, scenario_config
 from .mapio import export_map, import_map
 from .render import render
@@ -79,7 +80,7 @@ def _list(paths: list[Path]) -> int:
     return status
 
 
-def _check(paths: list[Path], seconds: float, generator: bool) -> int:
+def _check(paths: list[Path], seconds: float, generator: GeneratorConfig | None) -> int:
     from .check import check_world
 
     status = 0
@@ -87,7 +88,7 @@ def _check(paths: list[Path], seconds: float, generator: bool) -> int:
         if world is None:
             status = 1
             continue
-        problems = check_world(world, seconds, generator)
+        problems = check_world(world, seconds, generator is not None, generator_cfg=generator)
         if problems:
             status = 1
             print(f"{world.name}: {len(problems)} problem{'s' * (len(problems) > 1)}")
@@ -144,6 +145,10 @@ def main(argv: list[str] | None = None) -> int:
     chk.add_argument("--seconds", type=float, default=30.0, help="how long the people walk (robot held still)")
     chk.add_argument("--no-generator", dest="generator", action="store_false",
                      help="skip the scenario generator's probe (its roadmap can take minutes on a large map)")
+    chk.add_argument("--node-spacing", type=float, default=GeneratorConfig.node_spacing, metavar="M",
+                     help="the generator's roadmap spacing to probe with (scenario.generator.node_spacing)")
+    chk.add_argument("--node-clearance", type=float, default=GeneratorConfig.node_clearance, metavar="M",
+                     help="the generator's wall clearance to probe with (scenario.generator.node_clearance)")
     show = sub.add_parser("show", help="render a world's scenario (or all of them) to a PNG")
     show.add_argument("world", help="world name (worlds/<name>.yaml) or path to a world file")
     show.add_argument("scenario", nargs="?", help="scenario name; all scenarios when left out")
@@ -197,7 +202,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "check":
             if not 0 < args.seconds < math.inf:
                 raise WorldError(f"--seconds: must be > 0, got {args.seconds:g}")
-            return _check(args.paths, args.seconds, args.generator)
+            for flag in ("node_spacing", "node_clearance"):
+                if not 0 < getattr(args, flag) < math.inf:
+                    raise WorldError(f"--{flag.replace('_', '-')}: must be > 0, got {getattr(args, flag):g}")
+            probe = GeneratorConfig(holdout=[], node_spacing=args.node_spacing, node_clearance=args.node_clearance)
+            return _check(args.paths, args.seconds, probe if args.generator else None)
         if args.command == "show":
             return _show(args.world, args.scenario, args.out, args.dpi)
         if args.command == "sample":

@@ -30,7 +30,7 @@ from sfw_rl.sim.simulator import Simulator
 from sfw_rl.sim.world import DEFAULT_ROBOT_RADIUS, Scenario, World
 
 from .config import GeneratorConfig
-from .generator import ScenarioGenerator, validate_scenario
+from .generator import ScenarioGenerator, split_roadmap_problems, validate_scenario
 
 REACHED_FIRST = 0.5  # metres: a walker has reached its first waypoint (or got 1 m closer to it)
 ARRIVED = 0.6  # metres from a non-cyclic walker's last waypoint that count as arrived
@@ -157,25 +157,10 @@ def bounds_problems(world: World) -> list[str]:
 
 
 PATH_PROBLEM = "global path: "  # how a PathError's message starts (sfw_rl.sim.path): no path for the robot
-SPLIT_SHARE = 0.9  # below this share of the free space its scenarios use, a split roadmap is reported
-
-
-def split_roadmap_problems(gen: ScenarioGenerator) -> list[str]:
-    """A roadmap that openings too narrow for its clearance part from free space the world's own scenarios
-    use: generated scenarios (``scenario=layout``) then never pass those openings."""
-    rm, cfg = gen.roadmap, gen.cfg
-    share = len(rm.nodes) / (len(rm.nodes) + rm.cut_off)
-    if share >= SPLIT_SHARE:
-        return []
-    return [f"scenario generator: draws in {100 * share:.0f}% of the free space the world's scenarios use: "
-            f"its roadmap does not join the rest, through openings narrower than {2 * cfg.node_clearance:g} m "
-            f"(2 x scenario.generator.node_clearance; a lower one, above the robot radius of {gen.robot_radius:g} "
-            f"m, joins narrower ones) or because the scenarios lie in separate areas"]
-
-
 def check_world(world: World, seconds: float = 30.0, generator: bool = True,
-                robot_radius: float = DEFAULT_ROBOT_RADIUS) -> list[str]:
-    """Every problem of ``world``'s scenarios (module docstring), one line each; empty when it is fine."""
+                robot_radius: float = DEFAULT_ROBOT_RADIUS, generator_cfg: GeneratorConfig | None = None) -> list[str]:
+    """Every problem of ``world``'s scenarios (module docstring), one line each; empty when it is fine.
+    ``generator_cfg``: the generator settings to probe with (default: the schema's, nothing held out)."""
     scenarios = list(world.scenarios.values())
     found = _validation_problems(world, scenarios, robot_radius)
     problems = [f"{name}: {p}" for name, p in found]
@@ -184,7 +169,7 @@ def check_world(world: World, seconds: float = 30.0, generator: bool = True,
     problems += bounds_problems(world)
     if generator:
         try:
-            gen = ScenarioGenerator(world, GeneratorConfig(holdout=[]), robot_radius)
+            gen = ScenarioGenerator(world, generator_cfg or GeneratorConfig(holdout=[]), robot_radius)
             gen.sample(4, seed=1)
             problems += split_roadmap_problems(gen)
         except ValueError as e:

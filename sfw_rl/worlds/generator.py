@@ -66,6 +66,8 @@ _STALL_SPEED_AT = 1.0
 _ROADMAP_WARN_NODES = 3000
 _ROADMAP_MAX_NODES = 12000
 _FLOYD_S_PER_NODE3 = 44.0 / 2852**3
+NOMINAL_SPEED = 0.45  # m/s, the robot speed the hand-made episodes are timed for (the planner's v_max: 0.6)
+NOMINAL_START_DELAY = 1.0  # s before the nominal robot gets going
 _STALL_IGNORE_ENDS = 0.8  # metres at either end of a route where walls do not oppose the walk
 
 
@@ -259,6 +261,11 @@ def validate_scenario(world: World, scenario: Scenario, planner: GridPlanner,
         path = planner.plan(start, goal)
         if world.clearance(path).min() < robot_radius:
             errors.append(f"global path comes within {world.clearance(path).min():.2f} m of a wall")
+        drive = NOMINAL_START_DELAY + Polyline(path).length / NOMINAL_SPEED
+        if scenario.time_limit < drive:  # every method would time out, however it copes with the people
+            errors.append(f"time_limit {scenario.time_limit:g} s is shorter than driving its global path "
+                          f"({Polyline(path).length:.1f} m at the nominal {NOMINAL_SPEED:g} m/s after "
+                          f"{NOMINAL_START_DELAY:g} s: {drive:.0f} s)")
     except PathError as e:
         errors.append(str(e))
     for i, ped in enumerate(scenario.pedestrians):
@@ -297,8 +304,8 @@ class _Roadmap:
     """Grid nodes of the free space, their 8-neighbour edges and all-pairs shortest path lengths."""
 
     nodes: np.ndarray  # [N,2]
-    neighbours: np.ndarray  # [N,8] node indices, -1 where there is no edge
-    weights: np.ndarray  # [N,8] edge lengths (inf where there is no edge)
+    neighbours: np.ndarray  # [N,8+] node indices, -1 where there is no edge (8 grid neighbours, then bridges)
+    weights: np.ndarray  # [N,8+] edge lengths (inf where there is no edge)
     dist: np.ndarray  # [N,N] shortest path length over the roadmap
     cut_off: int = 0  # nodes of the other parts that are meant to be used (_build_roadmap): cut off by narrow openings
 
@@ -314,6 +321,7 @@ class _Roadmap:
 
 
 _VISIBILITY_CHUNK = 64  # nodes tested per point and round, nearest first
+_BRIDGE_CHUNK = 20000  # candidate bridges whose samples are tested at once (~10 MB)
 
 
 def near_visible_nodes(world: World, points: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
@@ -351,6 +359,93 @@ def scenario_anchors(world: World) -> Callable[[np.ndarray], np.ndarray]:
     return near_visible_nodes(world, np.asarray(points, dtype=np.float64))
 
 
+def _roadmap_grid(world: World, spacing: float, clearance: float) -> tuple[np.ndarray, np.ndarray]:
+    """The roadmap's candidate nodes, a ``spacing`` grid over the bounds [R,C,2], and which of them keep
+    ``clearance`` from walls outside solid obstacles [R,C]."""
+    x0, y0, x1, y1 = world.bounds
+    gx, gy = np.meshgrid(np.arange(x0 + spacing / 2, x1, spacing), np.arange(y0 + spacing / 2, y1, spacing))
+    grid = np.stack((gx, gy), -1)
+    ok = (world.clearance(grid) >= clearance) & ~world.inside_solid(grid)
+    ok &= world.inside_bounds(grid)
+    return grid, ok
+
+
+def coarse_enough_spacing(world: World, clearance: float, spacing: float = 0.5) -> float:
+    """The finest spacing, from ``spacing`` up in 0.1 m steps, whose roadmap has at most the node count past
+    which its all-pairs table costs minutes (for a roadmap whose density does not matter, such as the
+    longest route of an imported map's placeholder scenario)."""
+    while int(_roadmap_grid(world, spacing, clearance)[1].sum()) > _ROADMAP_WARN_NODES:
+        spacing = round(spacing + 0.1, 1)
+    return spacing
+
+
+def _parts(neighbours: np.ndarray) -> np.ndarray:
+    """Each node's connected part [N], labelled by its lowest node index (labels spread along edges, with
+    pointer jumping, until they settle)."""
+    labels = np.arange(len(neighbours))
+    has = neighbours >= 0
+    while True:
+        spread = np.minimum(labels, np.where(has, labels[np.where(has, neighbours, 0)], labels[:, None]).min(1))
+        spread = spread[spread]
+        if np.array_equal(spread, labels):
+            return labels
+        labels = spread
+
+
+def _bridge_parts(world: World, nodes: np.ndarray, index: np.ndarray, neighbours: np.ndarray,
+                  weights: np.ndarray, spacing: float, clearance: float) -> tuple[np.ndarray, np.ndarray]:
+    """Join parts of the grid roadmap that a straight edge keeping ``clearance`` joins: extra edge columns.
+
+    Why: through an opening only a little wider than ``2 * clearance`` (a 1.4 m door at 0.6 m) only lines close
+    to its centre keep the clearance, and the grid's 8-neighbour edges miss them unless a grid line happens to
+    pass there; measured, a 1.4 m door split the roadmap at half of its positions on the grid, leaving rooms
+    that generated scenarios never used. So nodes of different parts up to ``2 * clearance + 3 * spacing``
+    apart (across a wall and its clearance on both sides, wherever the grid falls) are tested with the
+    8-neighbour edges' own test. A roadmap in one part gets no column, and its table is what it was."""
+    parts = _parts(neighbours)
+    if (parts == parts[0]).all():
+        return neighbours, weights
+    reach = int(math.floor((2 * clearance + 3 * spacing) / spacing))
+    rows, cols = np.nonzero(index >= 0)
+    pairs = []
+    for dr in range(0, reach + 1):
+        for dc in range(-reach, reach + 1):
+            if (dr == 0 and dc <= 0) or max(abs(dr), abs(dc)) <= 1 or dr * dr + dc * dc > reach * reach:
+                continue  # each pair once; the 8 neighbours have their own edges
+            r2, c2 = rows + dr, cols + dc
+            inside = (r2 < index.shape[0]) & (c2 >= 0) & (c2 < index.shape[1])
+            a = index[rows[inside], cols[inside]]
+            b = index[r2[inside], c2[inside]]
+            keep = (b >= 0) & (parts[a] != parts[np.maximum(b, 0)])
+            pairs.append(np.stack((a[keep], b[keep]), 1))
+    pairs = np.concatenate(pairs) if pairs else np.zeros((0, 2), dtype=np.int64)
+    if not len(pairs):
+        return neighbours, weights
+    a, b = pairs[:, 0], pairs[:, 1]
+    length = np.hypot(*(nodes[b] - nodes[a]).T)
+    t = np.linspace(0.0, 1.0, int(math.ceil(length.max() / _SAMPLE_STEP)) + 1)[None, :, None]
+    clear = np.zeros(len(a), dtype=bool)
+    for lo in range(0, len(a), _BRIDGE_CHUNK):  # [chunk, K, 2] samples at a time
+        ca, cb = a[lo:lo + _BRIDGE_CHUNK], b[lo:lo + _BRIDGE_CHUNK]
+        samples = nodes[ca][:, None] + t * (nodes[cb] - nodes[ca])[:, None]
+        clear[lo:lo + _BRIDGE_CHUNK] = ((world.clearance(samples) >= clearance).all(1)
+                                       & ~world.inside_solid(samples).any(1))
+    a, b, length = a[clear], b[clear], length[clear]
+    if not len(a):
+        return neighbours, weights
+    ends = np.concatenate((a, b))  # each bridge from both of its ends
+    others = np.concatenate((b, a))
+    lengths = np.concatenate((length, length))
+    order = np.argsort(ends, kind="stable")
+    ends, others, lengths = ends[order], others[order], lengths[order]
+    slot = np.arange(len(ends)) - np.searchsorted(ends, ends)  # the bridge's column among its node's bridges
+    extra = int(slot.max()) + 1
+    more = -np.ones((len(nodes), extra), dtype=np.int64)
+    more_w = np.full((len(nodes), extra), np.inf)
+    more[ends, slot], more_w[ends, slot] = others, lengths
+    return np.concatenate((neighbours, more), 1), np.concatenate((weights, more_w), 1)
+
+
 def _build_roadmap(world: World, spacing: float, clearance: float,
                    anchored: Callable[[np.ndarray], np.ndarray] | None = None) -> _Roadmap:
     """Nodes and straight edges that keep ``clearance`` from walls, outside solid obstacles; the largest
@@ -367,11 +462,7 @@ def _build_roadmap(world: World, spacing: float, clearance: float,
     before the costlier A* confirms the pair, and gives walking routes for people beyond the robot's goal or
     behind its start, at no cost per scenario.
     """
-    x0, y0, x1, y1 = world.bounds
-    gx, gy = np.meshgrid(np.arange(x0 + spacing / 2, x1, spacing), np.arange(y0 + spacing / 2, y1, spacing))
-    grid = np.stack((gx, gy), -1)
-    ok = (world.clearance(grid) >= clearance) & ~world.inside_solid(grid)
-    ok &= world.inside_bounds(grid)
+    grid, ok = _roadmap_grid(world, spacing, clearance)
     n = int(ok.sum())
     if n == 0:
         raise ValueError(f"{world.name}: too little free space for a roadmap (no point keeps {clearance:g} m from "
@@ -408,6 +499,7 @@ def _build_roadmap(world: World, spacing: float, clearance: float,
         length = float(np.hypot(dr, dc) * spacing)
         neighbours[a, slot], weights[a, slot] = b, length
         neighbours[b, slot + 4], weights[b, slot + 4] = a, length
+    neighbours, weights = _bridge_parts(world, nodes, index, neighbours, weights, spacing, clearance)
     dist = np.full((n, n), np.inf)
     np.fill_diagonal(dist, 0.0)
     has = neighbours >= 0
@@ -832,11 +924,30 @@ def world_file(name: str) -> Any:
     return _WORLD_FILES.get(name, name)
 
 
+SPLIT_SHARE = 0.9  # below this share of the free space its scenarios use, a split roadmap is reported
+
+
+def split_roadmap_problems(gen: ScenarioGenerator) -> list[str]:
+    """A roadmap that openings too narrow for its clearance part from free space the world's own scenarios
+    use: generated scenarios (``scenario=layout``) then never pass those openings."""
+    rm, cfg = gen.roadmap, gen.cfg
+    share = len(rm.nodes) / (len(rm.nodes) + rm.cut_off)
+    if share >= SPLIT_SHARE:
+        return []
+    return [f"scenario generator: draws in {100 * share:.0f}% of the free space the world's scenarios use: "
+            f"its roadmap does not join the rest, through openings narrower than {2 * cfg.node_clearance:g} m "
+            f"(2 x scenario.generator.node_clearance; a lower one, above the robot radius of {gen.robot_radius:g} "
+            f"m, joins narrower ones) or because the scenarios lie in separate areas"]
+
+
 def resolve_scenarios(cfg: ScenarioConfig | DictConfig | dict[str, Any],
-                      robot_radius: float = DEFAULT_ROBOT_RADIUS, processes: int = 1
-                      ) -> list[tuple[World, list[Scenario]]]:
+                      robot_radius: float = DEFAULT_ROBOT_RADIUS, processes: int = 1,
+                      notes: list[str] | None = None) -> list[tuple[World, list[Scenario]]]:
     """The scenario set a ``scenario`` config names, grouped by world (one simulator per world).
-    ``processes``: how many processes may generate a set that is not on disk yet (:meth:`ScenarioGenerator.sample`)."""
+    ``processes``: how many processes may generate a set that is not on disk yet (:meth:`ScenarioGenerator.sample`).
+    ``notes``: receives what is off with a generated set (:func:`split_roadmap_problems`, one line each, naming
+    the world), also when the set is read from disk: it is kept with the set, since finding it again would
+    rebuild the generator's roadmap (minutes on a large world)."""
     cfg = scenario_config(cfg)
     if not cfg.world and (cfg.source != "named" or not cfg.episodes):
         raise ValueError("scenario.world: no world given; name one in worlds/ or a world file's path "
@@ -845,10 +956,17 @@ def resolve_scenarios(cfg: ScenarioConfig | DictConfig | dict[str, Any],
         raise ValueError(f"scenario.num_scenarios: must be >= 0, got {cfg.num_scenarios}")
     if cfg.source == "generator":
         world = _load(cfg.world, robot_radius)
+        made: list[ScenarioGenerator] = []
+
+        def generate() -> list[Scenario]:
+            made.append(ScenarioGenerator(world, cfg.generator, robot_radius))
+            return made[0].sample(cfg.num_scenarios, cfg.seed, processes)
+
+        def describe() -> list[str]:
+            return [f"{world.path or world.name}: {line}" for line in split_roadmap_problems(made[0])]
+
         scenarios = cached_scenarios(  # generated once, then read from disk (sfw_rl/worlds/scenario_cache.py)
-            world, cfg.generator, robot_radius, cfg.num_scenarios, cfg.seed,
-            lambda: ScenarioGenerator(world, cfg.generator, robot_radius).sample(cfg.num_scenarios, cfg.seed,
-                                                                                processes))
+            world, cfg.generator, robot_radius, cfg.num_scenarios, cfg.seed, generate, notes, describe)
         if cfg.include_world_scenarios:
             scenarios += [s for name, s in world.scenarios.items() if name not in cfg.generator.holdout]
         if not scenarios:

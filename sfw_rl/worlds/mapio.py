@@ -351,10 +351,13 @@ def placeholder_scenario(world: World, robot_radius: float = DEFAULT_ROBOT_RADIU
     """A people-free scenario along the longest route of the world's roadmap (start and goal in the
     largest free region, 0.6 m from walls), so that an imported map loads and runs straight away.
     ``anchored``: where the world is meant to be used (:func:`free_cells` of the map it came from)."""
-    from .generator import _build_roadmap
+    from .generator import _build_roadmap, coarse_enough_spacing
 
     clearance = max(0.6, robot_radius + 0.2)
-    rm = _build_roadmap(world, 0.5, clearance, anchored)
+    try:  # a large map gets a coarser roadmap: it only has to find a long route, not cover every room
+        rm = _build_roadmap(world, coarse_enough_spacing(world, clearance), clearance, anchored)
+    except ValueError as e:
+        raise WorldError(f"{e} (for the placeholder scenario: give your own with --scenarios)") from None
     if len(rm.nodes) < 2:
         raise WorldError(f"{world.name}: too little free space for a robot of radius {robot_radius} m")
     d = np.where(np.isfinite(rm.dist), rm.dist, -1.0)

@@ -23,10 +23,8 @@ from sfw_rl.sim.maps import build_world_tensors
 from sfw_rl.sim.path import GridPlanner, PathError
 from sfw_rl.sim.world import DEFAULT_ROBOT_RADIUS, Scenario, World
 
-from .generator import Polyline
+from .generator import NOMINAL_SPEED, NOMINAL_START_DELAY, Polyline
 
-NOMINAL_SPEED = 0.45  # m/s, the robot speed the hand-made episodes are timed for
-START_DELAY = 1.0  # s before the nominal robot gets going
 TICK_EVERY = 5.0  # s between time ticks on the global path
 _PEOPLE_COLOURS = ("tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:red",
                    "tab:gray")
@@ -58,8 +56,8 @@ def draw_scenario(ax: Axes, scenario: Scenario, planner: GridPlanner | None,
             ax.text(*start, "  no global path", color="red", fontsize=8)
         else:
             ax.plot(path.points[:, 0], path.points[:, 1], color="tab:blue", lw=1.2, alpha=0.8)
-            for t in np.arange(TICK_EVERY, START_DELAY + path.length / NOMINAL_SPEED, TICK_EVERY):
-                x, y = path.at((t - START_DELAY) * NOMINAL_SPEED)
+            for t in np.arange(TICK_EVERY, NOMINAL_START_DELAY + path.length / NOMINAL_SPEED, TICK_EVERY):
+                x, y = path.at((t - NOMINAL_START_DELAY) * NOMINAL_SPEED)
                 ax.plot(x, y, marker="o", ms=2.5, color="tab:blue")
                 ax.annotate(f"{t:.0f}s", (x, y), xytext=(3, 3), textcoords="offset points", fontsize=6,
                             color="tab:blue")

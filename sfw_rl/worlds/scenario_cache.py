@@ -38,7 +38,7 @@ import numpy as np
 from sfw_rl.mkl_on_amd import cache_root
 from sfw_rl.sim.world import PedestrianSpec, Randomisation, Scenario, World
 
-FORMAT = 1  # bumped when the file layout changes
+FORMAT = 2  # bumped when the file layout changes (2: the set's notes)
 _PACKAGE = Path(__file__).resolve().parents[1]
 _CODE_DIRS = ("sim", "worlds")  # everything generation runs (geometry, distance field, A*, the generator)
 
@@ -96,25 +96,37 @@ def scenario_from_json(d: dict) -> Scenario:
 
 
 def cached_scenarios(world: World, generator_cfg: Any, robot_radius: float, n: int, seed: int,
-                     generate: Callable[[], list[Scenario]]) -> list[Scenario]:
+                     generate: Callable[[], list[Scenario]], notes: list[str] | None = None,
+                     describe: Callable[[], list[str]] | None = None) -> list[Scenario]:
     """The set ``generate()`` makes, read from the cache when an identical set was made before (see the
-    module docstring), else generated and stored."""
-    if not enabled():
-        return generate()
-    name = re.sub(r"[^A-Za-z0-9_.-]", "_", world.name)  # a world's name, made safe for a file name
-    path = cache_dir() / f"{name}-{n}-{seed}-{set_key(world, generator_cfg, robot_radius, n, seed)}.json"
-    seen = _stamp(path)
-    scenarios = _read(path, n)
-    if scenarios is not None:
+    module docstring), else generated and stored. ``describe()``, called after ``generate()``, says what is
+    off with the set; its lines are stored with it and, read back or new, appended to ``notes``."""
+    found: list[str] = []
+    try:
+        if not enabled():
+            scenarios = generate()
+            found = describe() if describe else []
+            return scenarios
+        name = re.sub(r"[^A-Za-z0-9_.-]", "_", world.name)  # a world's name, made safe for a file name
+        path = cache_dir() / f"{name}-{n}-{seed}-{set_key(world, generator_cfg, robot_radius, n, seed)}.json"
+        seen = _stamp(path)
+        kept = _read(path, n)
+        if kept is not None:
+            scenarios, found = kept
+            return scenarios
+        with _generating(path):
+            if _stamp(path) != seen:  # written meanwhile by the process that held the lock before this one
+                kept = _read(path, n)
+                if kept is not None:
+                    scenarios, found = kept
+                    return scenarios
+            scenarios = generate()
+            found = describe() if describe else []
+            _write(path, world, n, seed, scenarios, found)
         return scenarios
-    with _generating(path):
-        if _stamp(path) != seen:  # written meanwhile by the process that held the lock before this one
-            scenarios = _read(path, n)
-            if scenarios is not None:
-                return scenarios
-        scenarios = generate()
-        _write(path, world, n, seed, scenarios)
-    return scenarios
+    finally:
+        if notes is not None:
+            notes.extend(found)
 
 
 def _stamp(path: Path) -> tuple[int, int, int] | None:
@@ -127,15 +139,17 @@ def _stamp(path: Path) -> tuple[int, int, int] | None:
     return st.st_ino, st.st_mtime_ns, st.st_size
 
 
-def _read(path: Path, n: int) -> list[Scenario] | None:
-    """The set in ``path``, or None when there is none (a file that cannot be read: with a warning)."""
+def _read(path: Path, n: int) -> tuple[list[Scenario], list[str]] | None:
+    """The set in ``path`` and its notes, or None when there is none (a file that cannot be read: with a
+    warning)."""
     if not path.is_file():
         return None
     try:
         data = json.loads(path.read_text())
         scenarios = [scenario_from_json(d) for d in data["scenarios"]]
+        notes = [str(line) for line in data["notes"]]
         if len(scenarios) == n:
-            return scenarios
+            return scenarios, notes
         raise ValueError(f"{len(scenarios)} scenarios, expected {n}")
     except (OSError, ValueError, KeyError, TypeError) as e:
         warnings.warn(f"{path}: unreadable cached scenario set ({e}); generating it again", RuntimeWarning,
@@ -166,9 +180,9 @@ def _generating(path: Path) -> Iterator[None]:
         lock.close()
 
 
-def _write(path: Path, world: World, n: int, seed: int, scenarios: list[Scenario]) -> None:
-    """Store the set at ``path`` (written to a temporary name, then renamed into place)."""
-    text = json.dumps({"format": FORMAT, "world": world.name, "n": n, "seed": seed,
+def _write(path: Path, world: World, n: int, seed: int, scenarios: list[Scenario], notes: list[str]) -> None:
+    """Store the set and its notes at ``path`` (written to a temporary name, then renamed into place)."""
+    text = json.dumps({"format": FORMAT, "world": world.name, "n": n, "seed": seed, "notes": notes,
                        "scenarios": [scenario_to_json(s) for s in scenarios]})
     tmp = None
     try:
