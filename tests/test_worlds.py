@@ -608,3 +608,25 @@ def test_a_time_limit_shorter_than_driving_the_path_is_a_problem(capsys, tmp_pat
     (tmp_path / "short.yaml").write_text(yaml.safe_dump(d))
     assert main(["check", "--seconds", "1", "--no-generator", str(tmp_path / "short.yaml")]) == 1
     assert "  through: time_limit 10 s is shorter than driving its global path" in capsys.readouterr().out
+
+
+def test_the_route_table_of_the_part_kept_holds_its_shortest_routes():
+    """The all-pairs table is built over the kept part only (a 1.0 m door leaves the other room out): every
+    entry equals a plain Dijkstra over the kept roadmap's edges, and every pair is reachable."""
+    import heapq
+
+    rm = ScenarioGenerator(parse_world(_door_world(4.0, 1.0)), GeneratorConfig(holdout=[])).roadmap
+    assert rm.cut_off > 0 and rm.dist.shape == (len(rm.nodes),) * 2 and np.isfinite(rm.dist).all()
+    for source in (0, len(rm.nodes) // 2, len(rm.nodes) - 1):
+        best = np.full(len(rm.nodes), np.inf)
+        best[source] = 0.0
+        heap = [(0.0, source)]
+        while heap:
+            d, u = heapq.heappop(heap)
+            if d > best[u]:
+                continue
+            for v, w in zip(rm.neighbours[u], rm.weights[u], strict=True):
+                if v >= 0 and d + w < best[v]:
+                    best[v] = d + w
+                    heapq.heappush(heap, (d + w, int(v)))
+        assert np.allclose(rm.dist[source], best, rtol=0, atol=1e-9)

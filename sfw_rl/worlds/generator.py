@@ -458,26 +458,17 @@ def _build_roadmap(world: World, spacing: float, clearance: float,
     an imported map, is free to the roadmap, and it can be the largest part. ``cut_off`` counts the nodes of
     the other parts that hold a marked node (all other parts without ``anchored``, or when nothing is marked).
 
-    One all-pairs table (Floyd-Warshall, once per world) preselects goals whose path length is in range
-    before the costlier A* confirms the pair, and gives walking routes for people beyond the robot's goal or
-    behind its start, at no cost per scenario.
+    One all-pairs table (Floyd-Warshall over the kept part, once per world) preselects goals whose path
+    length is in range before the costlier A* confirms the pair, and gives walking routes for people beyond
+    the robot's goal or behind its start, at no cost per scenario.
     """
     grid, ok = _roadmap_grid(world, spacing, clearance)
     n = int(ok.sum())
     if n == 0:
         raise ValueError(f"{world.name}: too little free space for a roadmap (no point keeps {clearance:g} m from "
                          "walls: scenario.generator.node_clearance)")
-    if n > _ROADMAP_WARN_NODES:
-        minutes = _FLOYD_S_PER_NODE3 * n**3 / 60
-        table = (f"{n:,} nodes: its all-pairs route table needs {2 * n * n * 8 / 2**30:.1f} GB while it is built "
-                 f"and ~{minutes:,.0f} min here")
-        fewer = math.ceil(10 * spacing * math.sqrt(n / _ROADMAP_WARN_NODES)) / 10  # about the warning's count
-        hint = (f"scenario.generator.node_spacing={fewer:g} (now {spacing:g} m) brings it to about "
-                f"{_ROADMAP_WARN_NODES:,}")
-        if n > _ROADMAP_MAX_NODES:
-            raise ValueError(f"{world.name}: the scenario generator's roadmap would have {table}; {hint}")
-        warnings.warn(f"{world.name}: the scenario generator's roadmap has {table} (once per world and process; "
-                      f"a generated set is then kept on disk); {hint}", RuntimeWarning, stacklevel=3)
+    if n > _ROADMAP_MAX_NODES:  # refused before the edges, whose clearance samples grow with n too
+        raise ValueError(f"{world.name}: the scenario generator's roadmap would have {_table_cost(n, spacing)}")
     index = -np.ones(ok.shape, dtype=np.int64)
     index[ok] = np.arange(n)
     nodes = grid[ok]
@@ -500,15 +491,9 @@ def _build_roadmap(world: World, spacing: float, clearance: float,
         neighbours[a, slot], weights[a, slot] = b, length
         neighbours[b, slot + 4], weights[b, slot + 4] = a, length
     neighbours, weights = _bridge_parts(world, nodes, index, neighbours, weights, spacing, clearance)
-    dist = np.full((n, n), np.inf)
-    np.fill_diagonal(dist, 0.0)
-    has = neighbours >= 0
-    dist[np.nonzero(has)[0], neighbours[has]] = weights[has]
-    for k in range(n):
-        np.minimum(dist, dist[:, k, None] + dist[k], out=dist)
     # keep one connected part (nodes in closed-off pockets are unreachable): the largest, or the one with the
     # most marked nodes
-    part = np.isfinite(dist).argmax(1)  # each node's part, labelled by its lowest node index
+    part = _parts(neighbours)  # each node's part, labelled by its lowest node index
     score = np.bincount(part, minlength=n)[part]  # the part's size, per node
     held = np.ones(n, dtype=bool)  # nodes whose part holds a marked node
     if anchored is not None:
@@ -518,11 +503,32 @@ def _build_roadmap(world: World, spacing: float, clearance: float,
             held = votes > 0
             score = votes * (n + 1) + score
     keep = np.flatnonzero(part == part[int(score.argmax())])
+    m = len(keep)
+    if m > _ROADMAP_WARN_NODES:
+        warnings.warn(f"{world.name}: the scenario generator's roadmap has {_table_cost(m, spacing)} (once per "
+                      "world and process; a generated set is then kept on disk)", RuntimeWarning, stacklevel=3)
     remap = -np.ones(n + 1, dtype=np.int64)  # index -1 (no edge) maps to remap[-1] = -1
-    remap[keep] = np.arange(len(keep))
-    sub = neighbours[keep]
-    return _Roadmap(nodes[keep], remap[sub], np.where(remap[sub] >= 0, weights[keep], np.inf),
-                    dist[np.ix_(keep, keep)], cut_off=int(held.sum()) - len(keep))
+    remap[keep] = np.arange(m)
+    sub = remap[neighbours[keep]]  # every edge of a kept node leads to a kept node: the part is closed
+    sub_weights = np.where(sub >= 0, weights[keep], np.inf)
+    # Floyd-Warshall over the kept part only: the table of the whole roadmap restricted to it, bit for bit
+    # (a node of another part adds inf to every route of this one), at the part's cost instead of the whole's
+    dist = np.full((m, m), np.inf)
+    np.fill_diagonal(dist, 0.0)
+    has = sub >= 0
+    dist[np.nonzero(has)[0], sub[has]] = sub_weights[has]
+    for k in range(m):
+        np.minimum(dist, dist[:, k, None] + dist[k], out=dist)
+    return _Roadmap(nodes[keep], sub, sub_weights, dist, cut_off=int(held.sum()) - m)
+
+
+def _table_cost(n: int, spacing: float) -> str:
+    """What an ``n``-node all-pairs route table costs here, and the spacing that brings it to the warning's count."""
+    minutes = _FLOYD_S_PER_NODE3 * n**3 / 60
+    fewer = math.ceil(10 * spacing * math.sqrt(n / _ROADMAP_WARN_NODES)) / 10  # about the warning's count
+    return (f"{n:,} nodes: its all-pairs route table needs {2 * n * n * 8 / 2**30:.1f} GB while it is built and "
+            f"~{minutes:,.0f} min here; scenario.generator.node_spacing={fewer:g} (now {spacing:g} m) brings it "
+            f"to about {_ROADMAP_WARN_NODES:,}")
 
 
 # ------------------------------------------------------------------------------------------ generator
