@@ -35,9 +35,10 @@ from sfw_rl.runs.policy_io import OBSERVATION_ENV_KEYS, load_policy_and_config
 from sfw_rl.runs.run_folder import discard_run_dir, refuse_report_overwrite
 from sfw_rl.sim.path import PathError
 from sfw_rl.sim.simulator import check_world_scenarios_reachable
-from sfw_rl.sim.world import Scenario, World
+from sfw_rl.sim.world import Scenario, World, WorldError, resolve_world_path
 from sfw_rl.worlds.check import scenario_warnings
-from sfw_rl.worlds.generator import resolve_scenarios
+from sfw_rl.worlds.config import ScenarioConfig
+from sfw_rl.worlds.generator import resolve_scenarios, scenario_config
 
 register()
 __all__ = ["METHODS", "EvaluateConfig", "evaluate_world", "main_impl"]  # the schema lives in config.py
@@ -134,6 +135,39 @@ def evaluate_world(cfg: EvaluateConfig, world: World, scenarios: list[Scenario],
                        [r for _, _, r, _ in rows], batch, metrics)
 
 
+def _same_world(a: str, b: str) -> bool:
+    try:
+        return resolve_world_path(a).resolve() == resolve_world_path(b).resolve()
+    except WorldError:
+        return a == b
+
+
+def shared_draws(evaluated: ScenarioConfig, trained: dict) -> list[str]:
+    """Where the evaluated set shares scenarios with the sets a checkpoint was trained or selected on.
+
+    Generated scenario i depends only on (world, generator settings, seed, i), so two sets with the same
+    world, settings and seed share their first min(n, m) scenarios. For a layout of one's own that is easy to
+    hit: the validation set (seed 1, 64) is the first half of ``scenario=layout`` (seed 1, 128) once the run
+    validated in that layout, and a score on scenarios best.pt was chosen on is optimistic."""
+    try:
+        now = scenario_config(evaluated)
+        sets = [("training set", scenario_config(trained.get("scenario", {})))]
+        if not (trained.get("evaluation") or {}).get("episodes"):
+            sets.append(("validation set, on which its best.pt was chosen",
+                         scenario_config((trained.get("evaluation") or {}).get("scenario", {}))))
+    except (ValueError, KeyError, TypeError, OmegaConfBaseException):  # a config from another version
+        return []
+    out = []
+    for label, then in sets:
+        if (now.source == then.source == "generator" and now.seed == then.seed and now.generator == then.generator
+                and _same_world(now.world, then.world)):
+            shared = min(now.num_scenarios, then.num_scenarios)
+            out.append(f"the first {shared} of these {now.num_scenarios} generated scenarios are the checkpoint's "
+                       f"{label} (the same world, generator settings and seed {now.seed}): a score on them is "
+                       "optimistic; another scenario.seed draws a disjoint set")
+    return out
+
+
 def adopt_policy_observation(cfg: EvaluateConfig, trained: dict, quiet: bool = False) -> None:
     """Build the env the way the policy was trained: its weight ranges and initial weights (the previous
     weights it observes at a reset, and their normalisation) and the env settings its observation depends
@@ -164,6 +198,8 @@ def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
         loaded = [load_policy_and_config(p, cfg.device) for p in cfg.policy_paths()]
         policies = [actor for actor, _ in loaded]
         adopt_policy_observation(cfg, loaded[0][1])
+        for line in shared_draws(cfg.scenario, loaded[0][1]):
+            print(f"evaluate: note: {line}", file=sys.stderr)
         for path, (_, trained) in zip(cfg.policy_paths()[1:], loaded[1:], strict=True):
             other = replace(cfg, weights=replace(cfg.weights), env=replace(cfg.env))
             adopt_policy_observation(other, trained, quiet=True)

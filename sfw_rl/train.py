@@ -60,6 +60,8 @@ from sfw_rl.runs.run_folder import discard_run_dir, refuse_overwrite
 from sfw_rl.runs.workers import available_cores, start_worker_server, use_worker_start_method
 from sfw_rl.sim.path import PathError
 from sfw_rl.sim.simulator import check_world_scenarios_reachable
+from sfw_rl.sim.world import WorldError, resolve_world_path
+from sfw_rl.worlds.config import EpisodeRef, ScenarioConfig
 from sfw_rl.worlds.generator import resolve_scenarios
 
 register()
@@ -122,6 +124,8 @@ def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int)
     return cls(fns, policy, weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}, **common)
 
 
+# the settings a run's meaning depends on: a resume that changes any of them is named (``Trainer`` resume)
+RUN_SECTIONS = ("scenario", "evaluation", "reward", "weights", "agent", "env", "planner", "sim", "collector")
 # settings that change the networks' shapes: what a model mismatch most likely comes from
 MODEL_SHAPE = {"agent.hidden", "agent.algorithm", "env.observe_motion", "env.people_observed"}
 
@@ -342,6 +346,11 @@ class Trainer:
             why = (f"these settings differ from the checkpoint's: {'; '.join(differ)} (resume with the run's own "
                    "experiment and overrides)" if differ else f"{type(e).__name__}: {str(e).splitlines()[0][:160]}")
             raise CheckpointError(f"{state['_path']}: does not match this model/config ({why})") from None
+        changed = config_differences(state.get("_config", ""), self.config_yaml(), RUN_SECTIONS, most=6)
+        if changed:  # the networks fit, but the run would go on under other settings than it started with
+            print(f"train: warning: resuming {state['_path']} with settings that differ from the run's: "
+                  f"{'; '.join(changed)}. The run goes on with this command's; to continue it as it was, resume "
+                  "with the run's own experiment and overrides", file=sys.stderr)
         self.frames, self.updates = int(state["frames"]), int(state["updates"])
         self.history = json.loads(state["history"])
         self.best = json.loads(state.get("best", "null"))
@@ -615,6 +624,36 @@ def refuse_resume_source(path: str) -> None:
                               f"checkpoints/{LATEST}")
 
 
+def _worlds(scenario: ScenarioConfig, episodes: list[EpisodeRef] | None = None) -> set[Path]:
+    """The world files a scenario config (or its listed episodes) draws on, as resolved paths."""
+    refs = episodes if episodes else (scenario.episodes if scenario.source == "named" and scenario.episodes
+                                      else None)
+    names = {ref.world for ref in refs} if refs else {scenario.world}
+    out = set()
+    for name in names:
+        try:
+            out.add(resolve_world_path(name).resolve())
+        except WorldError:  # refused with its own line when the run builds the set
+            pass
+    return out
+
+
+def validation_world_warnings(cfg: TrainConfig) -> list[str]:
+    """A run that trains in one world and validates in another: best.pt and the learning curve are chosen on
+    the validation set, so a run pointed at a layout of one's own with ``scenario.world`` alone would be
+    selected on the paper's training world (``evaluation.scenario`` is a group of its own)."""
+    trained = _worlds(cfg.scenario)
+    validated = _worlds(cfg.evaluation.scenario, cfg.evaluation.episodes)
+    if not trained or not validated or trained & validated:
+        return []
+    first = sorted(validated)[0]
+    name = next(iter(trained))
+    hold = " evaluation.scenario.generator.holdout=[]" if cfg.evaluation.scenario.generator.holdout else ""
+    return [f"training in {', '.join(str(w) for w in sorted(trained))} but validating in {first} "
+            f"(best.pt and the learning curve are chosen there); to validate in the training world, add "
+            f"evaluation.scenario.world={name}{hold}"]
+
+
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")
 def main(dcfg: DictConfig) -> None:
     run_dir = Path(HydraConfig.get().runtime.output_dir)
@@ -645,6 +684,8 @@ def main(dcfg: DictConfig) -> None:
         discard_run_dir(run_dir)
         print(f"config error: {user_message(e)}", file=sys.stderr)
         sys.exit(2)
+    for line in validation_world_warnings(cfg):
+        print(f"train: warning: {line}", file=sys.stderr)
     with echo_stdout_to(run_dir / "train.log"):  # the run folder keeps what the run printed
         try:
             summary = trainer.run()

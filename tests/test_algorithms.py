@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 from pathlib import Path
 
 import pytest
@@ -28,7 +29,7 @@ from sfw_rl.config import register, validate_train
 from sfw_rl.export.exporter import ExportConfig, export
 from sfw_rl.runs.checkpoint import CheckpointError, load_checkpoint
 from sfw_rl.runs.policy_io import load_policy_and_config
-from sfw_rl.train import Trainer, make_env, train_parts
+from sfw_rl.train import Trainer, make_env, train_parts, validation_world_warnings
 from tests.test_resume import assert_tree_equal
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -180,6 +181,31 @@ def test_every_experiment_composes_and_validates(experiment):
     with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
         cfg = OmegaConf.to_object(compose("train", overrides=[f"+experiment={experiment}"]))
     validate_train(cfg)
+    assert validation_world_warnings(cfg) == []  # every experiment validates in the world it trains in
     assert cfg.name == experiment
     if experiment == "sac_ratio1":  # one update per frame, with the compiled update (README "Benchmarks")
         assert cfg.agent.updates_per_batch == cfg.collector.frames_per_batch and cfg.agent.compile
+
+
+def test_a_run_trained_in_a_world_of_ones_own_says_where_it_validates(tmp_path):
+    """``scenario.world`` alone moves training, not the validation set (``evaluation.scenario``, a group of
+    its own), so best.pt would be chosen in the paper's world: the run says so, with the override to add."""
+    shutil.copy(ROOT / "worlds" / "rooms.yaml", tmp_path / "mine.yaml")
+    mine = str(tmp_path / "mine.yaml")
+    register()
+    with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
+        cfg = OmegaConf.to_object(compose("train", overrides=["+experiment=sac_default", f"scenario.world={mine}",
+                                                               "scenario.generator.holdout=[]"]))
+        (line,) = validation_world_warnings(cfg)
+        paper = ROOT / "worlds" / "paper_train.yaml"
+        assert line == (f"training in {tmp_path / 'mine.yaml'} but validating in {paper} "
+                        "(best.pt and the learning curve are chosen there); to validate in the training world, add "
+                        f"evaluation.scenario.world={mine} evaluation.scenario.generator.holdout=[]")
+        cfg = OmegaConf.to_object(compose("train", overrides=["+experiment=sac_default", f"scenario.world={mine}",
+                                                               "scenario.generator.holdout=[]",
+                                                               f"evaluation.scenario.world={mine}",
+                                                               "evaluation.scenario.generator.holdout=[]"]))
+        assert validation_world_warnings(cfg) == []
+        cfg = OmegaConf.to_object(compose("train", overrides=["+experiment=sac_default",
+                                                               "scenario.world=worlds/paper_train.yaml"]))
+        assert validation_world_warnings(cfg) == []  # a name and a path of one world are one world

@@ -232,11 +232,15 @@ def test_a_new_run_never_overwrites_an_old_one(tmp_path):
     # the same folder resumed in place is allowed (nothing left to do at 64 frames)
     resumed = _run(tmp_path, "sfw_rl.train", *small, f"resume={run}")
     assert resumed.returncode == 0 and "nothing to do" in resumed.stdout, resumed.stderr[-2000:]
+    assert "warning" not in resumed.stderr  # the run's own overrides: nothing differs
     # ... and so into a new folder, which is then not left behind (nor a copy of the replay buffer in it)
     noop = tmp_path / "noop"
     moved = _run(tmp_path, "sfw_rl.train", "+experiment=smoke", "collector.total_frames=64", f"resume={run}",
                  f"hydra.run.dir={noop}")
     assert moved.returncode == 0 and "nothing to do" in moved.stdout and not noop.exists(), moved.stderr[-2000:]
+    assert ("with settings that differ from the run's: evaluation.at_start: False in the checkpoint, True now; "
+            "evaluation.baseline: False in the checkpoint, True now. The run goes on with this command's") \
+        in moved.stderr  # a resume without the run's own overrides says which settings it changes
     # resumed in place without its experiment: refused, naming the settings that differ; the run's first
     # .hydra/ and its checkpoints unchanged (the refused resume's config lies under .hydra/resumed/)
     bare = _run(tmp_path, "sfw_rl.train", f"resume={run}", f"hydra.run.dir={run}")

@@ -168,3 +168,31 @@ def test_a_layout_whose_doors_split_the_generators_roadmap_is_said(tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     assert (f"evaluate: warning: {path}: scenario generator: draws in 50% of the free space the world's scenarios "
             "use: its roadmap does not join the rest") in r.stderr
+
+
+def test_an_evaluated_set_that_shares_scenarios_with_the_checkpoints_own_sets_is_said():
+    """Generated scenario i depends only on (world, generator settings, seed, i): evaluating on the shipped
+    policy's validation set, or on scenario=layout in a world whose run validated there (seed 1 both, 64
+    and 128 scenarios), shares scenarios with what best.pt was chosen on; the reporting sets do not."""
+    from dataclasses import asdict, replace
+
+    from sfw_rl.evaluate import shared_draws
+    from sfw_rl.runs.policy_io import load_policy_and_config
+    from sfw_rl.worlds.config import GeneratorConfig, ScenarioConfig
+
+    _, trained = load_policy_and_config(str(ROOT / "models" / "sfw_sac_default" / "best.pt"))
+    validation = ScenarioConfig(num_scenarios=64, seed=1, include_world_scenarios=False)
+    (line,) = shared_draws(validation, trained)
+    assert line == ("the first 64 of these 64 generated scenarios are the checkpoint's validation set, on which "
+                    "its best.pt was chosen (the same world, generator settings and seed 1): a score on them is "
+                    "optimistic; another scenario.seed draws a disjoint set")
+    assert shared_draws(replace(validation, seed=2, num_scenarios=256), trained) == []  # scenario=fresh
+    assert "training set" in shared_draws(replace(validation, seed=0, num_scenarios=10), trained)[0]
+    layout = ScenarioConfig(world="rooms", num_scenarios=128, seed=1, include_world_scenarios=False,
+                            generator=GeneratorConfig(holdout=[]))
+    assert shared_draws(layout, trained) == []  # the shipped policy validated in the paper's world
+    own = {"scenario": asdict(replace(layout, num_scenarios=1000, seed=0)),
+           "evaluation": {"episodes": [], "scenario": asdict(replace(layout, num_scenarios=64))}}
+    (line,) = shared_draws(layout, own)
+    assert line.startswith("the first 64 of these 128 generated scenarios are the checkpoint's validation set")
+    assert shared_draws(replace(layout, seed=2), own) == []

@@ -630,3 +630,26 @@ def test_the_route_table_of_the_part_kept_holds_its_shortest_routes():
                     best[v] = d + w
                     heapq.heappush(heap, (d + w, int(v)))
         assert np.allclose(rm.dist[source], best, rtol=0, atol=1e-9)
+
+
+def test_geometry_queries_in_chunks_give_every_point_the_same_answer(monkeypatch):
+    """World.clearance and inside_solid work through bounded chunks of points (their [points, obstacles]
+    temporaries took ~4 GB on a large imported map in one piece); each point's answer is the same bits."""
+    from sfw_rl.sim import world as world_module
+
+    world = load_world("paper_train")
+    xy = np.random.default_rng(0).uniform(world.bounds[:2], world.bounds[2:], (37, 11, 2))
+    whole, solid = world.clearance(xy), world.inside_solid(xy)
+    monkeypatch.setattr(world_module, "_POINT_PAIRS", 50)  # a few points per chunk
+    assert np.array_equal(world.clearance(xy), whole) and np.array_equal(world.inside_solid(xy), solid)
+    assert world.clearance(xy[0, 0]).shape == () and solid.any() and not solid.all()
+
+
+def test_sample_draws_in_a_world_file_of_ones_own(tmp_path, capsys):
+    """`worlds sample --world` previews what scenario=layout draws in a layout (nothing held out there)."""
+    (tmp_path / "door.yaml").write_text(yaml.safe_dump(_door_world(4.0, 1.4)))
+    out = tmp_path / "s.png"
+    assert main(["sample", "--n", "2", "--world", str(tmp_path / "door.yaml"), "--out", str(out)]) == 0
+    assert out.stat().st_size > 1000 and capsys.readouterr().out.strip() == str(out)
+    assert main(["sample", "--world", str(tmp_path / "none.yaml")]) == 2
+    assert "none.yaml: no such world file" in capsys.readouterr().err

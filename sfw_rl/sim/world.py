@@ -11,6 +11,7 @@ torch tensors on a device, once, for the simulator and the planner to share.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -86,11 +87,13 @@ class World:
 
     def clearance(self, xy: np.ndarray) -> np.ndarray:
         """Distance from points [..., 2] to the nearest wall segment or obstacle circle."""
-        return clearance(xy, self.segments, self.circles)
+        return _by_chunks(xy, len(self.segments) + len(self.circles),
+                          lambda part: clearance(part, self.segments, self.circles))
 
     def inside_solid(self, xy: np.ndarray) -> np.ndarray:
         """Whether points lie inside a circular or box obstacle (walls themselves have no inside)."""
-        return inside_circles(xy, self.circles) | inside_boxes(xy, self.boxes)
+        return _by_chunks(xy, len(self.circles) + 4 * len(self.boxes),
+                          lambda part: inside_circles(part, self.circles) | inside_boxes(part, self.boxes))
 
     def inside_bounds(self, xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
         x0, y0, x1, y1 = self.bounds
@@ -101,6 +104,21 @@ class World:
             & (xy[..., 1] >= y0 + margin)
             & (xy[..., 1] <= y1 - margin)
         )
+
+
+_POINT_PAIRS = 2_000_000  # point x obstacle pairs a geometry query holds at once (~16 MB a temporary)
+
+
+def _by_chunks(xy: np.ndarray, obstacles: int, query: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    """``query`` over points [..., 2] a chunk at a time, so that its [points, obstacles] temporaries stay
+    bounded: the generator's edge samples over an imported map's ~800 segments took ~4 GB in one piece.
+    Every point's answer is computed alone, so the chunks change no value."""
+    xy = np.asarray(xy, dtype=np.float64)
+    flat = xy.reshape(-1, 2)
+    step = max(1, _POINT_PAIRS // max(1, obstacles))
+    if len(flat) <= step:
+        return query(xy)
+    return np.concatenate([query(flat[i:i + step]) for i in range(0, len(flat), step)]).reshape(xy.shape[:-1])
 
 
 def clearance(xy: np.ndarray, segments: np.ndarray, circles: np.ndarray) -> np.ndarray:

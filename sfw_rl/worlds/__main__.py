@@ -9,7 +9,7 @@ export-map``.
                                            get stuck; a layout the generator cannot draw in); status 1 if any
     show WORLD [SCENARIO] [--out FILE]     PNG of one scenario, or of all the world's scenarios in a grid
     show-all [--out-dir DIR]               PNGs of the paper's 12 test episodes and of both paper worlds
-    sample [--n N] [--seed S] [--out FILE] PNG of N generated training scenarios (scenario=train, the default)
+    sample [--n N] [--seed S] [--out FILE] [--world W] PNG of N generated scenarios (default: scenario=train's)
     import-map MAP.yaml --out WORLD.yaml [--scenarios FILE] [--name N] [--tolerance CELLS]
                                            a ROS map_server map (YAML + PGM/PNG) as a world file
     export-map WORLD --out MAP.yaml [--resolution M]
@@ -24,6 +24,7 @@ import argparse
 import math
 import sys
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 
 from omegaconf import OmegaConf
@@ -125,11 +126,13 @@ def _show_all(out_dir: Path, dpi: int = 110) -> int:
     return 0
 
 
-def _sample(n: int, seed: int, out: Path) -> int:
+def _sample(n: int, seed: int, out: Path, world_name: str | None) -> int:
     cfg = scenario_config(OmegaConf.load(TRAIN_CONFIG))
-    world = load_world(cfg.world)
-    scenarios = ScenarioGenerator(world, cfg.generator).sample(n, seed)
-    print(render(world, scenarios, out, title=f"{n} generated training scenarios, seed {seed}"))
+    generator = cfg.generator if world_name is None else replace(cfg.generator, holdout=[])  # (no paper episodes)
+    world = load_world(world_name or cfg.world)
+    scenarios = ScenarioGenerator(world, generator).sample(n, seed)
+    what = "training scenarios" if world_name is None else f"scenarios in {world.name}"
+    print(render(world, scenarios, out, title=f"{n} generated {what}, seed {seed}"))
     return 0
 
 
@@ -162,6 +165,8 @@ def main(argv: list[str] | None = None) -> int:
     sample.add_argument("--n", type=int, default=9, help="how many scenarios")
     sample.add_argument("--seed", type=int, default=0)
     sample.add_argument("--out", type=Path, default=DEFAULT_OUT_DIR / "generated.png", help="PNG to write")
+    sample.add_argument("--world", help="a world name or file (default: the training world, its test episodes "
+                                        "held out); what scenario=layout draws there")
     imp = sub.add_parser("import-map", help="write a world file from a ROS map_server map (YAML + PGM/PNG)")
     imp.add_argument("map", type=Path, help="the map's YAML file (image, resolution, origin, negate, thresholds)")
     imp.add_argument("--out", type=Path, required=True, help="world file to write, e.g. worlds/<name>.yaml")
@@ -210,7 +215,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "show":
             return _show(args.world, args.scenario, args.out, args.dpi)
         if args.command == "sample":
-            return _sample(args.n, args.seed, args.out)
+            return _sample(args.n, args.seed, args.out, args.world)
         return _show_all(args.out_dir, args.dpi)
     except (WorldError, KeyError) as e:
         print(f"error: {e.args[0] if e.args else e}", file=sys.stderr)
