@@ -35,7 +35,7 @@ from sfw_rl.runs.policy_io import OBSERVATION_ENV_KEYS, load_policy_and_config
 from sfw_rl.runs.run_folder import discard_run_dir, refuse_report_overwrite
 from sfw_rl.sim.path import PathError
 from sfw_rl.sim.simulator import check_world_scenarios_reachable
-from sfw_rl.sim.world import Scenario, World, WorldError, resolve_world_path
+from sfw_rl.sim.world import DEFAULT_ROBOT_RADIUS, Scenario, World, WorldError, resolve_world_path
 from sfw_rl.worlds.check import scenario_warnings
 from sfw_rl.worlds.config import ScenarioConfig
 from sfw_rl.worlds.generator import resolve_scenarios, scenario_config
@@ -142,19 +142,22 @@ def _same_world(a: str, b: str) -> bool:
         return a == b
 
 
-def shared_draws(evaluated: ScenarioConfig, trained: dict) -> list[str]:
+def shared_draws(evaluated: ScenarioConfig, trained: dict, robot_radius: float = DEFAULT_ROBOT_RADIUS) -> list[str]:
     """Where the evaluated set shares scenarios with the sets a checkpoint was trained or selected on.
 
     Generated scenario i depends only on (world, generator settings, seed, i), so two sets with the same
     world, settings and seed share their first min(n, m) scenarios. For a layout of one's own that is easy to
     hit: the validation set (seed 1, 64) is the first half of ``scenario=layout`` (seed 1, 128) once the run
     validated in that layout, and a score on scenarios best.pt was chosen on is optimistic."""
+    radius = ((trained.get("sim") or {}).get("robot") or {}).get("radius", DEFAULT_ROBOT_RADIUS)
+    if float(radius) != float(robot_radius):  # the robot's radius shapes the draws too (the set's cache key)
+        return []
+    evaluation = trained.get("evaluation") or {}
     try:
         now = scenario_config(evaluated)
-        sets = [("training set", scenario_config(trained.get("scenario", {})))]
-        if not (trained.get("evaluation") or {}).get("episodes"):
-            sets.append(("validation set, on which its best.pt was chosen",
-                         scenario_config((trained.get("evaluation") or {}).get("scenario", {}))))
+        sets = [("training set", scenario_config(trained["scenario"]))] if "scenario" in trained else []
+        if "scenario" in evaluation and not evaluation.get("episodes"):
+            sets.append(("validation set, on which its best.pt was chosen", scenario_config(evaluation["scenario"])))
     except (ValueError, KeyError, TypeError, OmegaConfBaseException):  # a config from another version
         return []
     out = []
@@ -198,7 +201,8 @@ def main_impl(cfg: EvaluateConfig, out_dir: Path) -> dict:
         loaded = [load_policy_and_config(p, cfg.device) for p in cfg.policy_paths()]
         policies = [actor for actor, _ in loaded]
         adopt_policy_observation(cfg, loaded[0][1])
-        for line in shared_draws(cfg.scenario, loaded[0][1]):
+        shared = [line for _, trained in loaded for line in shared_draws(cfg.scenario, trained, cfg.sim.robot.radius)]
+        for line in dict.fromkeys(shared):  # once each, however many checkpoints share it
             print(f"evaluate: note: {line}", file=sys.stderr)
         for path, (_, trained) in zip(cfg.policy_paths()[1:], loaded[1:], strict=True):
             other = replace(cfg, weights=replace(cfg.weights), env=replace(cfg.env))

@@ -73,9 +73,10 @@ def make_env(parts: EnvParts, device: str = "cpu", threads: int = 0) -> SFWEnv:
     return SFWEnv(parts, device=device)
 
 
-def train_parts(cfg: TrainConfig, processes: int = 1) -> EnvParts:
-    """The training env's parts; ``processes``: how many may generate a scenario set not on disk yet."""
-    groups = resolve_scenarios(cfg.scenario, cfg.sim.robot.radius, processes=processes)
+def train_parts(cfg: TrainConfig, processes: int = 1, notes: list[str] | None = None) -> EnvParts:
+    """The training env's parts; ``processes``: how many may generate a scenario set not on disk yet;
+    ``notes`` receives what is off with a generated set (:func:`sfw_rl.worlds.resolve_scenarios`)."""
+    groups = resolve_scenarios(cfg.scenario, cfg.sim.robot.radius, processes=processes, notes=notes)
     if len(groups) != 1:
         raise ValueError(f"scenario: training draws from one world, this set spans {len(groups)} "
                          f"({', '.join(w.name for w, _ in groups)})")
@@ -124,15 +125,19 @@ def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int)
     return cls(fns, policy, weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}, **common)
 
 
-# the settings a run's meaning depends on: a resume that changes any of them is named (``Trainer`` resume)
+# the settings a run's meaning depends on: a resume that changes any of them is named (``Trainer`` resume), except
+# those that change only how it executes (the same numbers up to float rounding: README, docs/benchmark-log.md)
 RUN_SECTIONS = ("scenario", "evaluation", "reward", "weights", "agent", "env", "planner", "sim", "collector")
+EXECUTION_ONLY = frozenset({"device", "threads", "background", "compile"})
 # settings that change the networks' shapes: what a model mismatch most likely comes from
 MODEL_SHAPE = {"agent.hidden", "agent.algorithm", "env.observe_motion", "env.people_observed"}
 
 
-def config_differences(stored_yaml: str, current_yaml: str, sections: tuple[str, ...], most: int = 4) -> list[str]:
+def config_differences(stored_yaml: str, current_yaml: str, sections: tuple[str, ...], most: int = 4,
+                       skip: frozenset[str] = frozenset()) -> list[str]:
     """``key: <stored> in the checkpoint, <current> now`` for the first ``most`` leaf settings under ``sections``
-    that differ between a checkpoint's config and this run's: what a refused resume should name."""
+    that differ between a checkpoint's config and this run's: what a refused resume should name. With ``skip``
+    (last key names), such keys and keys one of the two configs lacks (a setting added since) are left out."""
     def leaves(node: object, prefix: str) -> dict[str, object]:
         if isinstance(node, dict):
             return {k: v for key, sub in node.items() for k, v in leaves(sub, f"{prefix}.{key}").items()}
@@ -145,7 +150,8 @@ def config_differences(stored_yaml: str, current_yaml: str, sections: tuple[str,
     differ = []
     for section in sections:
         a, b = leaves(old.get(section, {}), section), leaves(new.get(section, {}), section)
-        differ += [(k, a.get(k), b.get(k)) for k in sorted(a.keys() | b.keys()) if a.get(k) != b.get(k)]
+        keys = (a.keys() & b.keys()) - {k for k in a if k.rsplit(".", 1)[-1] in skip} if skip else a.keys() | b.keys()
+        differ += [(k, a.get(k), b.get(k)) for k in sorted(keys) if a.get(k) != b.get(k)]
     differ.sort(key=lambda d: d[0] not in MODEL_SHAPE)  # what makes the networks' shapes differ first (stable)
     out = [f"{k}: {x} in the checkpoint, {y} now" for k, x, y in differ[:most]]
     return out + ([f"and {len(differ) - most} more"] if len(differ) > most else [])
@@ -202,7 +208,11 @@ class Trainer:
         if learner_threads(cfg) > 0:
             torch.set_num_threads(learner_threads(cfg))
         torch.manual_seed(cfg.seed)
-        self.parts = train_parts(cfg, available_cores() if scenario_processes is None else scenario_processes)
+        notes: list[str] = []
+        self.parts = train_parts(cfg, available_cores() if scenario_processes is None else scenario_processes,
+                                 notes)
+        for line in notes:  # e.g. doors too narrow for the generator: training never crosses them
+            print(f"train: warning: {line} (python -m sfw_rl.worlds check)", file=sys.stderr)
         # the held-out sets before anything is written into the run folder: a bad one leaves no half run
         self.eval_sets = eval_parts(cfg)
         for parts in [self.parts, *(p for p, _ in self.eval_sets)]:
@@ -346,11 +356,6 @@ class Trainer:
             why = (f"these settings differ from the checkpoint's: {'; '.join(differ)} (resume with the run's own "
                    "experiment and overrides)" if differ else f"{type(e).__name__}: {str(e).splitlines()[0][:160]}")
             raise CheckpointError(f"{state['_path']}: does not match this model/config ({why})") from None
-        changed = config_differences(state.get("_config", ""), self.config_yaml(), RUN_SECTIONS, most=6)
-        if changed:  # the networks fit, but the run would go on under other settings than it started with
-            print(f"train: warning: resuming {state['_path']} with settings that differ from the run's: "
-                  f"{'; '.join(changed)}. The run goes on with this command's; to continue it as it was, resume "
-                  "with the run's own experiment and overrides", file=sys.stderr)
         self.frames, self.updates = int(state["frames"]), int(state["updates"])
         self.history = json.loads(state["history"])
         self.best = json.loads(state.get("best", "null"))
@@ -360,6 +365,12 @@ class Trainer:
             torch.cuda.set_rng_state(state["cuda_rng"])
         if trained and not self.finishing:
             return
+        changed = config_differences(state.get("_config", ""), self.config_yaml(), RUN_SECTIONS, most=6,
+                                     skip=EXECUTION_ONLY)
+        if changed:  # the networks fit, but the run would go on under other settings than it started with
+            print(f"train: warning: resuming {state['_path']} with settings that differ from the run's: "
+                  f"{'; '.join(changed)}. The run goes on with this command's; to continue it as it was, resume "
+                  "with the run's own experiment and overrides", file=sys.stderr)
         if self.buffer is not None and len(self.buffer) != int(state["buffer_size"]):
             raise CheckpointError(f"{folder / 'buffer'}: holds {len(self.buffer)} transitions, the checkpoint "
                                   f"expects {state['buffer_size']}")
@@ -649,9 +660,10 @@ def validation_world_warnings(cfg: TrainConfig) -> list[str]:
     first = sorted(validated)[0]
     name = next(iter(trained))
     hold = " evaluation.scenario.generator.holdout=[]" if cfg.evaluation.scenario.generator.holdout else ""
+    fix = (f"add evaluation.scenario.world={name}{hold}" if cfg.scenario.source == "generator" else
+           "point evaluation.scenario (or evaluation.episodes) at scenarios of that world")
     return [f"training in {', '.join(str(w) for w in sorted(trained))} but validating in {first} "
-            f"(best.pt and the learning curve are chosen there); to validate in the training world, add "
-            f"evaluation.scenario.world={name}{hold}"]
+            f"(best.pt and the learning curve are chosen there); to validate in the training world, {fix}"]
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")

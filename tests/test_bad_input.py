@@ -238,9 +238,7 @@ def test_a_new_run_never_overwrites_an_old_one(tmp_path):
     moved = _run(tmp_path, "sfw_rl.train", "+experiment=smoke", "collector.total_frames=64", f"resume={run}",
                  f"hydra.run.dir={noop}")
     assert moved.returncode == 0 and "nothing to do" in moved.stdout and not noop.exists(), moved.stderr[-2000:]
-    assert ("with settings that differ from the run's: evaluation.at_start: False in the checkpoint, True now; "
-            "evaluation.baseline: False in the checkpoint, True now. The run goes on with this command's") \
-        in moved.stderr  # a resume without the run's own overrides says which settings it changes
+    assert "warning" not in moved.stderr  # other settings, but a finished run: nothing goes on under them
     # resumed in place without its experiment: refused, naming the settings that differ; the run's first
     # .hydra/ and its checkpoints unchanged (the refused resume's config lies under .hydra/resumed/)
     bare = _run(tmp_path, "sfw_rl.train", f"resume={run}", f"hydra.run.dir={run}")
@@ -259,6 +257,14 @@ def test_a_new_run_never_overwrites_an_old_one(tmp_path):
     finish = _run(tmp_path, "sfw_rl.train", *small, f"resume={run}")
     assert finish.returncode == 0 and "finishing: 64 frames already trained" in finish.stdout, finish.stderr[-2000:]
     assert json.loads((run / "summary.json").read_text())["frames"] == 64
+    assert "warning" not in finish.stderr
+    # resumed for more frames under other settings: it trains, and names what it changes (not the threads)
+    longer = [o for o in small if not o.startswith("collector.total_frames")]
+    more = _run(tmp_path, "sfw_rl.train", *longer, "collector.total_frames=128", "reward.c_s=1.0", "threads=1",
+                f"resume={run}")
+    assert more.returncode == 0, more.stderr[-2000:]
+    assert ("with settings that differ from the run's: reward.c_s: 2.5 in the checkpoint, 1.0 now; "
+            "collector.total_frames: 64 in the checkpoint, 128 now. The run goes on with this command's") in more.stderr
 
 
 @pytest.mark.integration

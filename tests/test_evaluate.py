@@ -196,3 +196,6 @@ def test_an_evaluated_set_that_shares_scenarios_with_the_checkpoints_own_sets_is
     (line,) = shared_draws(layout, own)
     assert line.startswith("the first 64 of these 128 generated scenarios are the checkpoint's validation set")
     assert shared_draws(replace(layout, seed=2), own) == []
+    assert shared_draws(layout, own, robot_radius=0.3) == []  # another robot radius draws other scenarios
+    (line,) = shared_draws(replace(layout, num_scenarios=10, seed=0), {"scenario": own["scenario"]})
+    assert "training set" in line  # a config with no evaluation group: no validation set is assumed

@@ -179,6 +179,12 @@ def test_a_split_roadmap_is_said_again_when_the_set_is_read_back(cache, tmp_path
     again: list[str] = []
     assert resolve_scenarios(cfg, notes=again)[0][1] == first  # a fresh World: nothing held in memory
     assert again == made
+    moved = tmp_path / "elsewhere" / "two_rooms.yaml"  # the same world from another file: the same set,
+    moved.parent.mkdir()  # and its note names the file it was loaded from now
+    moved.write_text(path.read_text())
+    there: list[str] = []
+    resolve_scenarios(replace(cfg, world=str(moved)), notes=there)
+    assert there == [made[0].replace(str(path), str(moved), 1)]
     fine: list[str] = []
     monkeypatch.undo()
     monkeypatch.setenv("SFW_RL_CACHE_DIR", str(tmp_path))

@@ -653,3 +653,24 @@ def test_sample_draws_in_a_world_file_of_ones_own(tmp_path, capsys):
     assert out.stat().st_size > 1000 and capsys.readouterr().out.strip() == str(out)
     assert main(["sample", "--world", str(tmp_path / "none.yaml")]) == 2
     assert "none.yaml: no such world file" in capsys.readouterr().err
+    tiny = {"name": "tiny", "bounds": [0, 0, 4, 3], "walls": [{"points": [[0, 0], [4, 0], [4, 3], [0, 3]],
+                                                                "closed": True}],
+            "scenarios": {"s": {"robot": {"start": [1.0, 1.5, 0.0], "goal": [3.0, 1.5]}}}}
+    (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(tiny))
+    assert main(["sample", "--world", str(tmp_path / "tiny.yaml")]) == 2  # no route long enough: one line
+    assert capsys.readouterr().err.startswith("error: tiny: its longest roadmap route is")
+
+
+def test_a_long_generated_path_gets_a_time_limit_it_can_be_driven_in():
+    """time_limit_max (90 s) caps a generated limit, but a 40 m+ path takes longer than that at the nominal
+    speed, and validate_scenario refuses such a limit: the cap yields to 1.25 x the nominal drive, so a long
+    corridor still gets scenarios (before, every draw was refused)."""
+    corridor = parse_world({"name": "corr", "bounds": [0, 0, 60, 3],
+                            "walls": [{"points": [[0, 0], [60, 0], [60, 3], [0, 3]], "closed": True}],
+                            "scenarios": {"s": {"robot": {"start": [1.0, 1.5, 0.0], "goal": [59.0, 1.5]}}}})
+    cfg = GeneratorConfig(holdout=[], min_path_length=42.0, max_path_length=55.0, max_people=0)
+    (sc,) = ScenarioGenerator(corridor, cfg).sample(1, seed=0)
+    length = float(sc.description.split("Generated: ")[1].split(" m path")[0])
+    assert length >= 42 and sc.time_limit >= 1.0 + 1.25 * (length - 0.05) / 0.45 > 90
+    short = ScenarioGenerator(parse_world(_door_world(4.25, 1.6)), GeneratorConfig(holdout=[], min_path_length=3.0))
+    assert all(20 < s.time_limit <= 90 for s in short.sample(4, seed=0))  # short paths: the capped formula

@@ -166,7 +166,7 @@ def main(argv: list[str] | None = None) -> int:
     sample.add_argument("--seed", type=int, default=0)
     sample.add_argument("--out", type=Path, default=DEFAULT_OUT_DIR / "generated.png", help="PNG to write")
     sample.add_argument("--world", help="a world name or file (default: the training world, its test episodes "
-                                        "held out); what scenario=layout draws there")
+                                        "held out); with --seed 1, what scenario=layout draws there")
     imp = sub.add_parser("import-map", help="write a world file from a ROS map_server map (YAML + PGM/PNG)")
     imp.add_argument("map", type=Path, help="the map's YAML file (image, resolution, origin, negate, thresholds)")
     imp.add_argument("--out", type=Path, required=True, help="world file to write, e.g. worlds/<name>.yaml")
@@ -215,7 +215,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "show":
             return _show(args.world, args.scenario, args.out, args.dpi)
         if args.command == "sample":
-            return _sample(args.n, args.seed, args.out, args.world)
+            try:
+                return _sample(args.n, args.seed, args.out, args.world)
+            except ValueError as e:  # a layout the generator cannot draw in
+                raise WorldError(str(e)) from None
         return _show_all(args.out_dir, args.dpi)
     except (WorldError, KeyError) as e:
         print(f"error: {e.args[0] if e.args else e}", file=sys.stderr)

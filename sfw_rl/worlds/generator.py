@@ -68,6 +68,7 @@ _ROADMAP_MAX_NODES = 12000
 _FLOYD_S_PER_NODE3 = 44.0 / 2852**3
 NOMINAL_SPEED = 0.45  # m/s, the robot speed the hand-made episodes are timed for (the planner's v_max: 0.6)
 NOMINAL_START_DELAY = 1.0  # s before the nominal robot gets going
+_DRIVE_MARGIN = 1.25  # a generated time limit covers at least this times the nominal drive of its path
 _STALL_IGNORE_ENDS = 0.8  # metres at either end of a route where walls do not oppose the walk
 
 
@@ -405,12 +406,13 @@ def _bridge_parts(world: World, nodes: np.ndarray, index: np.ndarray, neighbours
     parts = _parts(neighbours)
     if (parts == parts[0]).all():
         return neighbours, weights
-    reach = int(math.floor((2 * clearance + 3 * spacing) / spacing))
+    reach = (2 * clearance + 3 * spacing) / spacing  # in grid steps (5.4 at the defaults: 2.7 m)
+    cells = int(math.floor(reach + 1e-9))
     rows, cols = np.nonzero(index >= 0)
     pairs = []
-    for dr in range(0, reach + 1):
-        for dc in range(-reach, reach + 1):
-            if (dr == 0 and dc <= 0) or max(abs(dr), abs(dc)) <= 1 or dr * dr + dc * dc > reach * reach:
+    for dr in range(0, cells + 1):
+        for dc in range(-cells, cells + 1):
+            if (dr == 0 and dc <= 0) or max(abs(dr), abs(dc)) <= 1 or dr * dr + dc * dc > reach * reach + 1e-9:
                 continue  # each pair once; the 8 neighbours have their own edges
             r2, c2 = rows + dr, cols + dc
             inside = (r2 < index.shape[0]) & (c2 >= 0) & (c2 < index.shape[1])
@@ -690,8 +692,11 @@ class ScenarioGenerator:
             goal=(float(goal[0]), float(goal[1])),
             pedestrians=tuple(people),
             randomisation=self.randomisation,
-            time_limit=float(min(cfg.time_limit_max,
-                                 cfg.time_limit_base + path.length / cfg.time_limit_speed)),
+            # capped at time_limit_max, but never below a margin over the nominal drive (validate_scenario's
+            # floor): with the defaults that binds only on paths over ~30 m, where the cap would time every
+            # method out
+            time_limit=float(max(min(cfg.time_limit_max, cfg.time_limit_base + path.length / cfg.time_limit_speed),
+                                 math.ceil(NOMINAL_START_DELAY + _DRIVE_MARGIN * path.length / NOMINAL_SPEED))),
         )
 
     def _apart(self, ped: PedestrianSpec, others: list[PedestrianSpec], robot_start: np.ndarray,
@@ -968,11 +973,12 @@ def resolve_scenarios(cfg: ScenarioConfig | DictConfig | dict[str, Any],
             made.append(ScenarioGenerator(world, cfg.generator, robot_radius))
             return made[0].sample(cfg.num_scenarios, cfg.seed, processes)
 
-        def describe() -> list[str]:
-            return [f"{world.path or world.name}: {line}" for line in split_roadmap_problems(made[0])]
-
+        found: list[str] = []  # kept with the set as they are; named after the world file it is loaded from now
         scenarios = cached_scenarios(  # generated once, then read from disk (sfw_rl/worlds/scenario_cache.py)
-            world, cfg.generator, robot_radius, cfg.num_scenarios, cfg.seed, generate, notes, describe)
+            world, cfg.generator, robot_radius, cfg.num_scenarios, cfg.seed, generate, found,
+            lambda: split_roadmap_problems(made[0]))
+        if notes is not None:
+            notes += [f"{world.path or world.name}: {line}" for line in found]
         if cfg.include_world_scenarios:
             scenarios += [s for name, s in world.scenarios.items() if name not in cfg.generator.holdout]
         if not scenarios:

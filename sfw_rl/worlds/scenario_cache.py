@@ -147,6 +147,8 @@ def _read(path: Path, n: int) -> tuple[list[Scenario], list[str]] | None:
     try:
         data = json.loads(path.read_text())
         scenarios = [scenario_from_json(d) for d in data["scenarios"]]
+        if not isinstance(data["notes"], list):
+            raise TypeError(f"notes: expected a list, got {type(data['notes']).__name__}")
         notes = [str(line) for line in data["notes"]]
         if len(scenarios) == n:
             return scenarios, notes
