@@ -35,7 +35,7 @@ from sfw_rl.runs.policy_io import OBSERVATION_ENV_KEYS, load_policy_and_config
 from sfw_rl.runs.run_folder import discard_run_dir, refuse_report_overwrite
 from sfw_rl.sim.path import PathError
 from sfw_rl.sim.simulator import check_world_scenarios_reachable
-from sfw_rl.sim.world import DEFAULT_ROBOT_RADIUS, Scenario, World, WorldError, resolve_world_path
+from sfw_rl.sim.world import DEFAULT_ROBOT_RADIUS, Scenario, World, world_file_key
 from sfw_rl.worlds.check import scenario_warnings
 from sfw_rl.worlds.config import ScenarioConfig
 from sfw_rl.worlds.generator import resolve_scenarios, scenario_config
@@ -135,13 +135,6 @@ def evaluate_world(cfg: EvaluateConfig, world: World, scenarios: list[Scenario],
                        [r for _, _, r, _ in rows], batch, metrics)
 
 
-def _same_world(a: str, b: str) -> bool:
-    try:
-        return resolve_world_path(a).resolve() == resolve_world_path(b).resolve()
-    except WorldError:
-        return a == b
-
-
 def shared_draws(evaluated: ScenarioConfig, trained: dict, robot_radius: float = DEFAULT_ROBOT_RADIUS) -> list[str]:
     """Where the evaluated set shares scenarios with the sets a checkpoint was trained or selected on.
 
@@ -163,7 +156,7 @@ def shared_draws(evaluated: ScenarioConfig, trained: dict, robot_radius: float =
     out = []
     for label, then in sets:
         if (now.source == then.source == "generator" and now.seed == then.seed and now.generator == then.generator
-                and _same_world(now.world, then.world)):
+                and world_file_key(now.world) == world_file_key(then.world)):
             shared = min(now.num_scenarios, then.num_scenarios)
             out.append(f"the first {shared} of these {now.num_scenarios} generated scenarios are the checkpoint's "
                        f"{label} (the same world, generator settings and seed {now.seed}): a score on them is "

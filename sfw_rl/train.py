@@ -60,7 +60,7 @@ from sfw_rl.runs.run_folder import discard_run_dir, refuse_overwrite
 from sfw_rl.runs.workers import available_cores, start_worker_server, use_worker_start_method
 from sfw_rl.sim.path import PathError
 from sfw_rl.sim.simulator import check_world_scenarios_reachable
-from sfw_rl.sim.world import WorldError, resolve_world_path
+from sfw_rl.sim.world import world_file_key
 from sfw_rl.worlds.config import EpisodeRef, ScenarioConfig
 from sfw_rl.worlds.generator import resolve_scenarios
 
@@ -635,18 +635,11 @@ def refuse_resume_source(path: str) -> None:
                               f"checkpoints/{LATEST}")
 
 
-def _worlds(scenario: ScenarioConfig, episodes: list[EpisodeRef] | None = None) -> set[Path]:
-    """The world files a scenario config (or its listed episodes) draws on, as resolved paths."""
+def _worlds(scenario: ScenarioConfig, episodes: list[EpisodeRef] | None = None) -> set[str]:
+    """The world files a scenario config (or its listed episodes) draws on (:func:`world_file_key`)."""
     refs = episodes if episodes else (scenario.episodes if scenario.source == "named" and scenario.episodes
                                       else None)
-    names = {ref.world for ref in refs} if refs else {scenario.world}
-    out = set()
-    for name in names:
-        try:
-            out.add(resolve_world_path(name).resolve())
-        except WorldError:  # refused with its own line when the run builds the set
-            pass
-    return out
+    return {world_file_key(ref.world) for ref in refs} if refs else {world_file_key(scenario.world)}
 
 
 def validation_world_warnings(cfg: TrainConfig) -> list[str]:
@@ -662,7 +655,7 @@ def validation_world_warnings(cfg: TrainConfig) -> list[str]:
     hold = " evaluation.scenario.generator.holdout=[]" if cfg.evaluation.scenario.generator.holdout else ""
     fix = (f"add evaluation.scenario.world={name}{hold}" if cfg.scenario.source == "generator" else
            "point evaluation.scenario (or evaluation.episodes) at scenarios of that world")
-    return [f"training in {', '.join(str(w) for w in sorted(trained))} but validating in {first} "
+    return [f"training in {', '.join(sorted(trained))} but validating in {first} "
             f"(best.pt and the learning curve are chosen there); to validate in the training world, {fix}"]
 
 

@@ -449,6 +449,15 @@ def resolve_world_path(name_or_path: str | Path) -> Path:
     raise WorldError(f"{name_or_path}: no such world file (worlds/ has: {known})")
 
 
+def world_file_key(name_or_path: str | Path) -> str:
+    """One key per world file, whether it is named (``paper_train``) or given by a path: its resolved path, or
+    the text as given when no file matches (the run that loads it says so)."""
+    try:
+        return str(resolve_world_path(name_or_path).resolve())
+    except WorldError:
+        return str(name_or_path)
+
+
 def yaml_failure(path: Path, e: Exception) -> str:
     """One line for a YAML file that did not parse: the file, the line where the parser stopped (when it
     says), and why; a file that is not text says so."""

@@ -69,6 +69,11 @@ _FLOYD_S_PER_NODE3 = 44.0 / 2852**3
 NOMINAL_SPEED = 0.45  # m/s, the robot speed the hand-made episodes are timed for (the planner's v_max: 0.6)
 NOMINAL_START_DELAY = 1.0  # s before the nominal robot gets going
 _DRIVE_MARGIN = 1.25  # a generated time limit covers at least this times the nominal drive of its path
+
+
+def nominal_drive_time(length: float) -> float:
+    """Seconds a robot at the nominal speed takes for a path of ``length`` metres, its start included."""
+    return NOMINAL_START_DELAY + length / NOMINAL_SPEED
 _STALL_IGNORE_ENDS = 0.8  # metres at either end of a route where walls do not oppose the walk
 
 
@@ -262,11 +267,12 @@ def validate_scenario(world: World, scenario: Scenario, planner: GridPlanner,
         path = planner.plan(start, goal)
         if world.clearance(path).min() < robot_radius:
             errors.append(f"global path comes within {world.clearance(path).min():.2f} m of a wall")
-        drive = NOMINAL_START_DELAY + Polyline(path).length / NOMINAL_SPEED
+        length = Polyline(path).length
+        drive = nominal_drive_time(length)
         if scenario.time_limit < drive:  # every method would time out, however it copes with the people
             errors.append(f"time_limit {scenario.time_limit:g} s is shorter than driving its global path "
-                          f"({Polyline(path).length:.1f} m at the nominal {NOMINAL_SPEED:g} m/s after "
-                          f"{NOMINAL_START_DELAY:g} s: {drive:.0f} s)")
+                          f"({length:.1f} m at the nominal {NOMINAL_SPEED:g} m/s after {NOMINAL_START_DELAY:g} s: "
+                          f"{drive:.0f} s)")
     except PathError as e:
         errors.append(str(e))
     for i, ped in enumerate(scenario.pedestrians):
@@ -696,7 +702,7 @@ class ScenarioGenerator:
             # floor): with the defaults that binds only on paths over ~30 m, where the cap would time every
             # method out
             time_limit=float(max(min(cfg.time_limit_max, cfg.time_limit_base + path.length / cfg.time_limit_speed),
-                                 math.ceil(NOMINAL_START_DELAY + _DRIVE_MARGIN * path.length / NOMINAL_SPEED))),
+                                 math.ceil(nominal_drive_time(_DRIVE_MARGIN * path.length)))),
         )
 
     def _apart(self, ped: PedestrianSpec, others: list[PedestrianSpec], robot_start: np.ndarray,

@@ -23,7 +23,7 @@ from sfw_rl.sim.maps import build_world_tensors
 from sfw_rl.sim.path import GridPlanner, PathError
 from sfw_rl.sim.world import DEFAULT_ROBOT_RADIUS, Scenario, World
 
-from .generator import NOMINAL_SPEED, NOMINAL_START_DELAY, Polyline
+from .generator import NOMINAL_SPEED, NOMINAL_START_DELAY, Polyline, nominal_drive_time
 
 TICK_EVERY = 5.0  # s between time ticks on the global path
 _PEOPLE_COLOURS = ("tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:red",
@@ -56,7 +56,7 @@ def draw_scenario(ax: Axes, scenario: Scenario, planner: GridPlanner | None,
             ax.text(*start, "  no global path", color="red", fontsize=8)
         else:
             ax.plot(path.points[:, 0], path.points[:, 1], color="tab:blue", lw=1.2, alpha=0.8)
-            for t in np.arange(TICK_EVERY, NOMINAL_START_DELAY + path.length / NOMINAL_SPEED, TICK_EVERY):
+            for t in np.arange(TICK_EVERY, nominal_drive_time(path.length), TICK_EVERY):
                 x, y = path.at((t - NOMINAL_START_DELAY) * NOMINAL_SPEED)
                 ax.plot(x, y, marker="o", ms=2.5, color="tab:blue")
                 ax.annotate(f"{t:.0f}s", (x, y), xytext=(3, 3), textcoords="offset points", fontsize=6,

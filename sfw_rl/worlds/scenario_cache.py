@@ -101,32 +101,34 @@ def cached_scenarios(world: World, generator_cfg: Any, robot_radius: float, n: i
     """The set ``generate()`` makes, read from the cache when an identical set was made before (see the
     module docstring), else generated and stored. ``describe()``, called after ``generate()``, says what is
     off with the set; its lines are stored with it and, read back or new, appended to ``notes``."""
-    found: list[str] = []
-    try:
-        if not enabled():
-            scenarios = generate()
-            found = describe() if describe else []
-            return scenarios
-        name = re.sub(r"[^A-Za-z0-9_.-]", "_", world.name)  # a world's name, made safe for a file name
-        path = cache_dir() / f"{name}-{n}-{seed}-{set_key(world, generator_cfg, robot_radius, n, seed)}.json"
-        seen = _stamp(path)
-        kept = _read(path, n)
-        if kept is not None:
-            scenarios, found = kept
-            return scenarios
-        with _generating(path):
-            if _stamp(path) != seen:  # written meanwhile by the process that held the lock before this one
-                kept = _read(path, n)
-                if kept is not None:
-                    scenarios, found = kept
-                    return scenarios
-            scenarios = generate()
-            found = describe() if describe else []
-            _write(path, world, n, seed, scenarios, found)
-        return scenarios
-    finally:
-        if notes is not None:
-            notes.extend(found)
+    scenarios, found = _cached(world, generator_cfg, robot_radius, n, seed, generate, describe or list)
+    if notes is not None:
+        notes.extend(found)
+    return scenarios
+
+
+def _cached(world: World, generator_cfg: Any, robot_radius: float, n: int, seed: int,
+            generate: Callable[[], list[Scenario]], describe: Callable[[], list[str]]
+            ) -> tuple[list[Scenario], list[str]]:
+    """:func:`cached_scenarios`' set and its notes."""
+    if not enabled():
+        scenarios = generate()
+        return scenarios, describe()
+    name = re.sub(r"[^A-Za-z0-9_.-]", "_", world.name)  # a world's name, made safe for a file name
+    path = cache_dir() / f"{name}-{n}-{seed}-{set_key(world, generator_cfg, robot_radius, n, seed)}.json"
+    seen = _stamp(path)
+    kept = _read(path, n)
+    if kept is not None:
+        return kept
+    with _generating(path):
+        if _stamp(path) != seen:  # written meanwhile by the process that held the lock before this one
+            kept = _read(path, n)
+            if kept is not None:
+                return kept
+        scenarios = generate()
+        found = describe()
+        _write(path, world, n, seed, scenarios, found)
+    return scenarios, found
 
 
 def _stamp(path: Path) -> tuple[int, int, int] | None:
