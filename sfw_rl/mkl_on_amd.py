@@ -12,7 +12,8 @@ flags as it does on Intel (AVX2 on Zen 2, AVX-512 on Zen 4). This is the workaro
 give for AMD CPUs (there as ``LD_PRELOAD``; here without restarting the process).
 
 ``import sfw_rl`` calls :func:`enable` once, so every entry point (``python -m sfw_rl.*``, the collectors'
-worker processes, the tests) gets it before its first ``import torch``. It never raises: where it cannot
+worker processes, the tests) gets it before its first ``import torch``; a script that imported torch first
+is warned (:data:`TOO_LATE`). It never raises: where it cannot
 apply it records why (:func:`status`; ``bench`` reports carry it as ``mkl_on_amd``). The library is built
 once with the C compiler ``torch.compile`` needs anyway and cached under ``$XDG_CACHE_HOME/sfw_rl``.
 ``SFW_RL_MKL_ON_AMD=0`` turns it off (float32 matmuls then round as before on AMD).
@@ -32,6 +33,8 @@ from pathlib import Path
 
 ENV = "SFW_RL_MKL_ON_AMD"
 SOURCE = "int mkl_serv_intel_cpu_true(void) { return 1; }\n"
+
+TOO_LATE = "torch was imported before sfw_rl: too late to apply"
 
 _status = "not tried"
 
@@ -127,7 +130,7 @@ def enable(cpuinfo: str = "/proc/cpuinfo", setting: str | None = None) -> str:
     elif not is_amd(cpuinfo):
         _status = "not an AMD CPU"
     elif "torch" in sys.modules:
-        _status = "torch was imported before sfw_rl: too late to apply"
+        _status = TOO_LATE
     else:
         try:
             ctypes.CDLL(str(build_library()), mode=os.RTLD_GLOBAL | os.RTLD_NOW)

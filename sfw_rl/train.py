@@ -55,7 +55,7 @@ from sfw_rl.runs.held_out import (
     eval_parts,
     held_out,
 )
-from sfw_rl.runs.logging_utils import echo_stdout_to, make_logger
+from sfw_rl.runs.logging_utils import echo_stdout_to, make_logger, warn
 from sfw_rl.runs.run_folder import discard_run_dir, refuse_overwrite
 from sfw_rl.runs.workers import available_cores, start_worker_server, use_worker_start_method
 from sfw_rl.sim.path import PathError
@@ -204,6 +204,10 @@ class Trainer:
         every core (nothing else runs this early in a training), 1 where no worker processes can start."""
         self.cfg = cfg
         self.run_dir = run_dir
+        self.log_path = run_dir / "train.log"  # what the run printed (stdout, its warnings and a stop)
+        # training time: this process's segment from its loop's start, the earlier segments' from the checkpoint
+        self.segment_start: float | None = None
+        self.wall_before = 0.0
         self.saved_at = -1  # frames of the last checkpoint written (the final one may rewrite it: one line)
         if learner_threads(cfg) > 0:
             torch.set_num_threads(learner_threads(cfg))
@@ -212,7 +216,7 @@ class Trainer:
         self.parts = train_parts(cfg, available_cores() if scenario_processes is None else scenario_processes,
                                  notes)
         for line in notes:  # e.g. doors too narrow for the generator: training never crosses them
-            print(f"train: warning: {line} (python -m sfw_rl.worlds check)", file=sys.stderr)
+            warn(f"train: warning: {line} (python -m sfw_rl.worlds check)", self.log_path)
         # the held-out sets before anything is written into the run folder: a bad one leaves no half run
         self.eval_sets = eval_parts(cfg)
         for parts in [self.parts, *(p for p, _ in self.eval_sets)]:
@@ -286,8 +290,13 @@ class Trainer:
         return {"algorithm": self.cfg.agent.algorithm, "agent": self.algo.state_dict(),
                 "actor": self.actor.state_dict(), "frames": self.frames, "updates": self.updates,
                 "history": json.dumps(self.history), "best": json.dumps(self.best), "torch_rng": torch.get_rng_state(),
-                "pending_evaluations": [t.to_state() for t in self.in_flight()],
+                "pending_evaluations": [t.to_state() for t in self.in_flight()], "wall_s": self.wall_s(),
                 **({"cuda_rng": torch.cuda.get_rng_state()} if str(self.cfg.device).startswith("cuda") else {})}
+
+    def wall_s(self) -> float:
+        """Seconds this run has trained, over all its segments (a resumed run adds the earlier ones)."""
+        now = 0.0 if self.segment_start is None else time.perf_counter() - self.segment_start
+        return self.wall_before + now
 
     def save(self) -> Path:
         """The replay buffer's files synced and its undo rows written first, then the checkpoint that
@@ -357,6 +366,7 @@ class Trainer:
                    "experiment and overrides)" if differ else f"{type(e).__name__}: {str(e).splitlines()[0][:160]}")
             raise CheckpointError(f"{state['_path']}: does not match this model/config ({why})") from None
         self.frames, self.updates = int(state["frames"]), int(state["updates"])
+        self.wall_before = float(state.get("wall_s", 0.0))  # (0 in checkpoints written before it was kept)
         self.history = json.loads(state["history"])
         self.best = json.loads(state.get("best", "null"))
         self.unfinished = [EvalTask.from_state(t) for t in state.get("pending_evaluations", [])]
@@ -368,9 +378,9 @@ class Trainer:
         changed = config_differences(state.get("_config", ""), self.config_yaml(), RUN_SECTIONS, most=6,
                                      skip=EXECUTION_ONLY)
         if changed:  # the networks fit, but the run would go on under other settings than it started with
-            print(f"train: warning: resuming {state['_path']} with settings that differ from the run's: "
-                  f"{'; '.join(changed)}. The run goes on with this command's; to continue it as it was, resume "
-                  "with the run's own experiment and overrides", file=sys.stderr)
+            warn(f"train: warning: resuming {state['_path']} with settings that differ from the run's: "
+                 f"{'; '.join(changed)}. The run goes on with this command's; to continue it as it was, resume "
+                 "with the run's own experiment and overrides", self.log_path)
         if self.buffer is not None and len(self.buffer) != int(state["buffer_size"]):
             raise CheckpointError(f"{folder / 'buffer'}: holds {len(self.buffer)} transitions, the checkpoint "
                                   f"expects {state['buffer_size']}")
@@ -474,6 +484,7 @@ class Trainer:
         that, for a run resumed after all its frames: ``remaining`` 0)."""
         self.start_evaluations()
         start, last_eval = time.perf_counter(), {}
+        self.segment_start = start
         evaluated_at = -1  # frames of the latest periodic evaluation (the final one reuses it when they match)
         if remaining > 0:
             last_eval, evaluated_at = self.loop(remaining, start)
@@ -522,8 +533,8 @@ class Trainer:
         if stop.signum is not None:
             ckpt = self.save()
             name = signal.Signals(stop.signum).name
-            print(f"{name}: stopped at {self.frames} frames; checkpoint {ckpt}; resume with resume={self.run_dir}",
-                  file=sys.stderr)
+            warn(f"{name}: stopped at {self.frames} frames; checkpoint {ckpt}; resume with resume={self.run_dir}",
+                 self.log_path)
             sys.exit(128 + stop.signum)
         return last_eval, evaluated_at
 
@@ -546,7 +557,8 @@ class Trainer:
             self.history.append({"frames": self.frames, **final})
         ckpt = self.save()
         summary = {"frames": self.frames, "updates": self.updates, "checkpoint": str(ckpt),
-                   "logs": str(self.logger.path), "wall_s": time.perf_counter() - start, **self.baseline_metrics,
+                   "logs": str(self.logger.path), "wall_s": self.wall_s(),
+                   "segment_wall_s": time.perf_counter() - start, **self.baseline_metrics,
                    **final}
         (self.run_dir / "summary.json").write_text(json.dumps(json_safe(summary), indent=2))
         return summary
@@ -690,8 +702,8 @@ def main(dcfg: DictConfig) -> None:
         print(f"config error: {user_message(e)}", file=sys.stderr)
         sys.exit(2)
     for line in validation_world_warnings(cfg):
-        print(f"train: warning: {line}", file=sys.stderr)
-    with echo_stdout_to(run_dir / "train.log"):  # the run folder keeps what the run printed
+        warn(f"train: warning: {line}", trainer.log_path)
+    with echo_stdout_to(trainer.log_path):  # the run folder keeps what the run printed
         try:
             summary = trainer.run()
         except CheckpointError as e:

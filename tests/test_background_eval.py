@@ -103,7 +103,7 @@ def test_training_with_background_evaluation_learns_and_scores_as_in_process(tmp
         runs[background] = (summary, [p.detach().clone() for p in trainer.algo.sac.parameters()], evals, best)
         assert trainer.background is None  # the worker is gone once the run ends
     (s0, p0, e0, b0), (s1, p1, e1, b1) = runs[False], runs[True]
-    drop = ("wall_s", "checkpoint", "logs")
+    drop = ("wall_s", "segment_wall_s", "checkpoint", "logs")
     same = lambda s: json.dumps({k: v for k, v in s.items() if k not in drop}, sort_keys=True)  # noqa: E731 (NaN)
     assert same(s0) == same(s1)
     assert "baseline_sfw/return" in s1

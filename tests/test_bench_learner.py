@@ -17,9 +17,9 @@ def test_bench_sac_rows():
     assert all(r["updates_per_s"] > 0 and r["updates_per_cpu_s"] > 0 for r in rows)
     # the roofline: default networks at batch 8 = 8 x 2,542,080 matmul flops; ceiling = rate / flops
     assert all(r["gemm_gflop_per_update"] == pytest.approx(8 * 2_542_080 / 1e9) for r in rows)
-    fp32 = rows[1]["gemm_gflops"] * 1e9
-    for r in rows:
-        assert r["gemm_gflops"] > 0
+    for r in rows:  # each row against the matmul rate measured just before it
+        fp32 = r["gemm_gflops_float32"] * 1e9
+        assert r["gemm_gflops"] > 0 and fp32 > 0
         assert r["of_ceiling"] == pytest.approx(r["updates_per_s"] / r["ceiling_updates_per_s"])
         if r["impl"] != "bfloat16":
             assert r["gemm_gflops"] * 1e9 == fp32
@@ -84,6 +84,15 @@ def test_benchmarks_name_the_cpu_generation(tmp_path):
     assert cpu_model(str(info)) == "AMD EPYC (family 23, model 49)"
     assert cpu_model(str(tmp_path / "missing"))  # falls back to the platform's name
     assert machine()["cpu_capability"] == torch.backends.cpu.get_cpu_capability()
+
+
+def test_training_startup_excludes_what_follows_the_loop():
+    """Start-up = before the loop's clock + its first batch; a final evaluation after the last batch (in the
+    whole wall time and the loop's) changes nothing."""
+    from sfw_rl.bench.train import startup_seconds
+
+    assert startup_seconds(wall=130.0, loop_wall=100.0, first_batch_s=12.0) == pytest.approx(42.0)
+    assert startup_seconds(wall=130.0 + 58.0, loop_wall=100.0 + 58.0, first_batch_s=12.0) == pytest.approx(42.0)
 
 
 def test_bench_train_refuses_a_bad_override_in_one_line(capsys):

@@ -99,3 +99,22 @@ def test_a_resume_drops_the_rows_of_the_evaluations_it_runs_again(tmp_path):
     scalars = tmp_path / "logs" / "sfw_sac" / "scalars"
     assert (scalars / "eval" / "success.csv").read_text().split() == ["512,0.2"]
     assert (scalars / "train" / "reward.csv").read_text().split() == ["256,-1.0", "512,-2.0"]
+
+
+def test_a_run_folder_log_keeps_what_went_to_stdout_and_the_warnings(tmp_path, capsys):
+    """train.log: stdout is echoed while the run is open; warnings and a stop go to stderr and the log both,
+    in the order they came; with no folder to write in, a warning still reaches stderr."""
+    from sfw_rl.runs.logging_utils import echo_stdout_to, warn
+
+    log = tmp_path / "train.log"
+    warn("train: warning: before the run", log)
+    with echo_stdout_to(log):
+        print("checkpoint at 64 frames")
+        warn("SIGINT: stopped at 64 frames; resume with resume=run", log)
+    warn("no folder", tmp_path / "missing" / "train.log")
+    out, err = capsys.readouterr()
+    assert out == "checkpoint at 64 frames\n"
+    assert err.splitlines() == ["train: warning: before the run",
+                                "SIGINT: stopped at 64 frames; resume with resume=run", "no folder"]
+    assert log.read_text().splitlines() == ["train: warning: before the run", "checkpoint at 64 frames",
+                                            "SIGINT: stopped at 64 frames; resume with resume=run"]

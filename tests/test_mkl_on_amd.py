@@ -103,3 +103,16 @@ def test_bench_reports_carry_it():
     from sfw_rl.bench.common import machine
 
     assert machine()["mkl_on_amd"] == mkl_on_amd.status()
+
+
+def test_a_script_that_imports_torch_first_is_warned_on_amd():
+    """torch first: too late for MKL's vector kernels, and a script's author is told so (on an AMD CPU; on
+    others there is nothing to miss, and nothing is said). sfw_rl first: no warning."""
+    env = {k: v for k, v in os.environ.items() if k != mkl_on_amd.ENV}
+    runs = {order: subprocess.run([sys.executable, "-c", f"import {order}"], capture_output=True, text=True,
+                                  env=env, timeout=120)
+            for order in ("torch, sfw_rl", "sfw_rl, torch")}
+    assert all(r.returncode == 0 for r in runs.values()), {k: r.stderr for k, r in runs.items()}
+    warned = "torch was imported before sfw_rl, so Intel MKL runs its generic kernels" in runs["torch, sfw_rl"].stderr
+    assert warned == mkl_on_amd.is_amd()
+    assert "Import sfw_rl before torch" not in runs["sfw_rl, torch"].stderr

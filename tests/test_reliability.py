@@ -77,6 +77,9 @@ def test_sigint_writes_checkpoint_and_readable_mcap(tmp_path):
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 128 + signal.SIGINT, err[-2000:]
     assert "SIGINT: stopped at" in err
+    # the run folder's log keeps the stop and how to resume, though it went to stderr
+    stop_line = next(line for line in err.splitlines() if line.startswith("SIGINT: stopped at"))
+    assert stop_line in (run / "train.log").read_text().splitlines()
     state = load_checkpoint(run / "checkpoints")
     assert state["frames"] >= 32
     files = sorted((run / "recordings").rglob("*.mcap"))

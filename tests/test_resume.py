@@ -159,6 +159,8 @@ def test_sigkill_then_restore_equals_the_checkpoint(tmp_path):
     for key in ("algorithm", "agent", "actor", "torch_rng"):
         assert_tree_equal(now[key], state[key], key)
     assert (trainer.frames, trainer.updates) == (frames, state["updates"]) and state["updates"] > 0
+    # the training time so far carries over (summary.json's wall_s adds the resumed segment to it)
+    assert state["wall_s"] > 0 and now["wall_s"] == trainer.wall_s() == state["wall_s"]
     log_alpha = state["agent"]["sac"]["log_alpha"].item()
     assert trainer.algo.sac.log_alpha.item() == log_alpha != pytest.approx(math.log(0.2))
     # the target critic is restored, not re-copied from the critic

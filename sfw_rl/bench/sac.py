@@ -58,7 +58,10 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
     Each row also carries the update's roofline: its matmul flops (:func:`update_gemm_flops`) over this
     machine's measured matmul rate (:func:`gemm_gflops`; under ``bfloat16`` the hidden layers at its bfloat16
     rate, the output layers at float32's) give the updates/s an
-    update with no other cost would reach (``ceiling_updates_per_s``), and the measured rate's share of it."""
+    update with no other cost would reach (``ceiling_updates_per_s``), and the measured rate's share of it.
+    The matmul rate is measured right before each row's timing, not once: a VM's speed moves by up to 2.5x
+    within minutes (docs/benchmark-log.md, 2026-12-25), and the share is only meaningful against the rate of
+    the same minutes."""
     import tempfile
     from pathlib import Path
 
@@ -81,8 +84,6 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
             "discount": torch.full((n,), 0.99)}
     rows = []
     hidden = list(AgentConfig().hidden)
-    dtypes = [torch.float32] + ([torch.bfloat16] if "bfloat16" in impls else [])
-    rates = {dtype: {bs: gemm_gflops(bs, hidden[-1], dtype, device) for bs in batch_sizes} for dtype in dtypes}
     with tempfile.TemporaryDirectory() as tmp:
         for impl in impls:
             for bs in batch_sizes:
@@ -124,6 +125,9 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
                 for _ in range(3):  # warm-up (and, compiled, the compilation)
                     update()
                 warm = time.perf_counter() - start
+                gemm_time = min(0.3, min_time / 3)
+                rates = {dtype: gemm_gflops(bs, hidden[-1], dtype, device, min_time=gemm_time)
+                         for dtype in ([torch.float32, torch.bfloat16] if impl == "bfloat16" else [torch.float32])}
                 rate, cpu_rate = 0.0, 0.0
                 for _ in range(3):  # best of 3; CPU-time rate too, which other work on the cores moves less
                     c0, t0, k = time.process_time(), time.perf_counter(), 0
@@ -134,17 +138,18 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
                     rate = max(rate, k / (time.perf_counter() - t0))
                     cpu_rate = max(cpu_rate, k / max(time.process_time() - c0, 1e-9))
                 flops = update_gemm_flops(OBS, ACT, list(cfg.hidden), bs)
-                gflops = rates[torch.float32][bs]
+                gflops = rates[torch.float32]
                 if impl == "bfloat16":  # hidden layers at the bfloat16 rate, output layers at float32's
                     out_flops = update_gemm_flops(OBS, ACT, list(cfg.hidden), bs, output_layers_only=True)
-                    gflops = rates[torch.bfloat16][bs]
-                    seconds = (flops - out_flops) / (gflops * 1e9) + out_flops / (rates[torch.float32][bs] * 1e9)
+                    gflops = rates[torch.bfloat16]
+                    seconds = (flops - out_flops) / (gflops * 1e9) + out_flops / (rates[torch.float32] * 1e9)
                 else:
                     seconds = flops / (gflops * 1e9)
                 ceiling = 1.0 / seconds
                 rows.append({"bench": "sac", "device": device, "impl": impl, "batch": bs, "updates_per_s": rate,
                              "updates_per_cpu_s": cpu_rate, "warmup_s": warm, "threads": torch.get_num_threads(),
                              "gemm_gflop_per_update": flops / 1e9, "gemm_gflops": gflops,
+                             "gemm_gflops_float32": rates[torch.float32],
                              "ceiling_updates_per_s": ceiling, "of_ceiling": rate / ceiling})
                 print(f"sac {impl:8s} B={bs:4d}: {rate:7.1f} updates/s, {cpu_rate:7.1f} per CPU-second "
                       f"(warm-up {warm:.1f} s); matmuls {flops / 1e9:.3f} GFLOP at {gflops:.0f} GFLOP/s -> "

@@ -23,6 +23,16 @@ class RunCosts:
     checkpoint_s: float
 
 
+def startup_seconds(wall: float, loop_wall: float, first_batch_s: float) -> float:
+    """Set-up and first batch of the timed run: the time before the training loop's clock started (``wall``,
+    the ``Trainer``'s construction and run, less ``loop_wall``, summary.json's ``segment_wall_s``) plus the loop's
+    first batch (its ``train/elapsed_s``: collector start, compilation). What follows the last batch (the
+    final evaluation, the checkpoint) is not in it: the projection charges those as ``eval_s`` and
+    ``checkpoint_s``. (It once subtracted ``eval_s`` from everything after the first batch instead, and went
+    negative when the run's own final evaluation, in the background worker, took less than ``eval_s``.)"""
+    return wall - loop_wall + first_batch_s
+
+
 def project_run(costs: RunCosts, frames: int, warmup_frames: int, ratio: float, evals: int, ckpts: int,
                 baseline: bool, cores: int) -> dict[str, float]:
     """Wall time of a ``frames``-frame run, in minutes. ``projected``: start-up + the warm-up frames at the
@@ -71,8 +81,9 @@ def bench_train(device: str = "cpu", frames: int = 4096, overrides: tuple[str, .
     with initialize_config_dir(str(conf), version_base="1.3"):
         exp = OmegaConf.to_object(compose("train", overrides=["+experiment=sac_default", *overrides]))
     warm = min(exp.agent.warmup_frames, frames // 4)
+    # no frame-0 evaluation: the measured stretch has none beside it, and the projection charges every one
     base = ["+experiment=sac_default", f"device={device}", f"collector.total_frames={frames}",
-            f"agent.warmup_frames={warm}", f"evaluation.every_frames={10 * frames}",
+            f"agent.warmup_frames={warm}", f"evaluation.every_frames={10 * frames}", "evaluation.at_start=false",
             f"checkpoint_every_frames={10 * frames}", "evaluation.baseline=false", "logger=none"]
     if ratio is not None:
         base.append(f"agent.updates_per_batch={max(1, round(ratio * exp.collector.frames_per_batch))}")
@@ -90,12 +101,14 @@ def bench_train(device: str = "cpu", frames: int = 4096, overrides: tuple[str, .
         summary = trainer.run()
         wall = time.perf_counter() - start
         if project_frames:
-            t = time.perf_counter()
-            trainer.evaluate()
-            extra["eval_s"] = time.perf_counter() - t
+            # the baseline first: it pays the evaluation planner's compilation, as a run's baseline does (in
+            # this process or, with evaluation.background, in the worker), so eval_s times a warm evaluation
             t = time.perf_counter()
             trainer.baseline()
             extra["baseline_s"] = time.perf_counter() - t
+            t = time.perf_counter()
+            trainer.evaluate()
+            extra["eval_s"] = time.perf_counter() - t
             t = time.perf_counter()
             trainer.save()
             extra["checkpoint_s"] = time.perf_counter() - t
@@ -115,8 +128,7 @@ def bench_train(device: str = "cpu", frames: int = 4096, overrides: tuple[str, .
            "prediction": cfg.planner.prediction, "frames": summary["frames"], "updates": summary["updates"],
            "ratio": cfg.agent.updates_per_batch / cfg.collector.frames_per_batch, "frames_per_s": fps,
            "updates_per_s": ups, "warmup_frames_per_s": warm_fps, "wall_s": wall,
-           # set-up, first batch (worker start, compilation), final evaluation and checkpoint
-           "startup_s": wall - hist[-1]["train/elapsed_s"] + hist[0]["train/elapsed_s"] - extra.get("eval_s", 0.0),
+           "startup_s": startup_seconds(wall, summary["segment_wall_s"], hist[0]["train/elapsed_s"]),
            "real_time_factor": fps * cfg.env.agent_period, **extra}
     if project_frames:
         costs = RunCosts(row["startup_s"], warm_fps, fps, extra["update_s"], cfg.collector.workers, extra["eval_s"],

@@ -111,6 +111,20 @@ class _Tee:
         return getattr(self._terminal, name)
 
 
+def warn(line: str, log: Path | None = None) -> None:
+    """``line`` to stderr, where warnings and stops belong, and appended to the run's log ``log`` as well:
+    :func:`echo_stdout_to` copies stdout only (the progress bar draws on stderr), so without this the run
+    folder would lose the warnings and the "stopped ... resume with" line a reader looks for first. A log
+    that cannot be written (no run folder yet) is skipped."""
+    print(line, file=sys.stderr)
+    if log is not None:
+        try:
+            with open(log, "a", encoding="utf-8") as f:
+                f.write(line + "\n")
+        except OSError:
+            pass
+
+
 @contextlib.contextmanager
 def echo_stdout_to(path: Path) -> Iterator[None]:
     """While open, what this process prints to stdout (status lines, ``tqdm.write``, the closing summary) is
