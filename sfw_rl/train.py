@@ -556,9 +556,10 @@ class Trainer:
             self.logger.log(final, self.frames)
             self.history.append({"frames": self.frames, **final})
         ckpt = self.save()
+        segment = time.perf_counter() - start
         summary = {"frames": self.frames, "updates": self.updates, "checkpoint": str(ckpt),
-                   "logs": str(self.logger.path), "wall_s": self.wall_s(),
-                   "segment_wall_s": time.perf_counter() - start, **self.baseline_metrics,
+                   "logs": str(self.logger.path), "wall_s": self.wall_before + segment, "segment_wall_s": segment,
+                   **self.baseline_metrics,
                    **final}
         (self.run_dir / "summary.json").write_text(json.dumps(json_safe(summary), indent=2))
         return summary

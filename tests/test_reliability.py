@@ -1,5 +1,6 @@
 """Crashes and resume lose nothing; bad input is refused before any work, with one clear line."""
 
+import json
 import os
 import signal
 import subprocess
@@ -62,6 +63,10 @@ def test_sigkill_after_second_checkpoint_then_resume(tmp_path):
     final = load_checkpoint(run / "checkpoints")
     assert final["frames"] == total
     assert final["buffer_size"] == total  # the buffer continued from the checkpoint's transitions
+    # the run's training time counts the killed segment up to its checkpoint, plus the resumed one
+    summary = json.loads((run / "summary.json").read_text())
+    assert state["wall_s"] > 0 and summary["segment_wall_s"] > 0
+    assert summary["wall_s"] == pytest.approx(state["wall_s"] + summary["segment_wall_s"])
 
 
 def test_sigint_writes_checkpoint_and_readable_mcap(tmp_path):
