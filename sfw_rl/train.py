@@ -129,6 +129,9 @@ def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int)
 # those that change only how it executes (the same numbers up to float rounding: README, docs/benchmark-log.md)
 RUN_SECTIONS = ("scenario", "evaluation", "reward", "weights", "agent", "env", "planner", "sim", "collector")
 EXECUTION_ONLY = frozenset({"device", "threads", "background", "compile"})
+# what the static baseline's evaluation depends on: a resume that changes none of it keeps the checkpoint's
+# baseline instead of evaluating the same weights on the same episodes again
+BASELINE_SECTIONS = ("evaluation", "reward", "weights", "env", "planner", "sim")
 # settings that change the networks' shapes: what a model mismatch most likely comes from
 MODEL_SHAPE = {"agent.hidden", "agent.algorithm", "env.observe_motion", "env.people_observed"}
 
@@ -291,6 +294,7 @@ class Trainer:
                 "actor": self.actor.state_dict(), "frames": self.frames, "updates": self.updates,
                 "history": json.dumps(self.history), "best": json.dumps(self.best), "torch_rng": torch.get_rng_state(),
                 "pending_evaluations": [t.to_state() for t in self.in_flight()], "wall_s": self.wall_s(),
+                "baseline": json.dumps(self.baseline_metrics),
                 **({"cuda_rng": torch.cuda.get_rng_state()} if str(self.cfg.device).startswith("cuda") else {})}
 
     def wall_s(self) -> float:
@@ -370,6 +374,10 @@ class Trainer:
         self.history = json.loads(state["history"])
         self.best = json.loads(state.get("best", "null"))
         self.unfinished = [EvalTask.from_state(t) for t in state.get("pending_evaluations", [])]
+        baseline = json.loads(state.get("baseline", "{}"))
+        if baseline and not config_differences(state.get("_config", ""), self.config_yaml(), BASELINE_SECTIONS,
+                                               most=1, skip=EXECUTION_ONLY):
+            self.baseline_metrics = baseline  # the same weights on the same episodes: not evaluated again
         torch.set_rng_state(state["torch_rng"])
         if "cuda_rng" in state and torch.cuda.is_available():
             torch.cuda.set_rng_state(state["cuda_rng"])
@@ -440,11 +448,12 @@ class Trainer:
 
     def start_evaluations(self) -> None:
         """Before the loop: the evaluations a checkpoint left in flight, the static weights on the held-out
-        set (``evaluation.baseline``) and, for a new run, the untrained actor as frame 0 of the learning
-        curve (``evaluation.at_start``); submitted to the background evaluator when there is one."""
+        set (``evaluation.baseline``; a resume keeps the checkpoint's when :data:`BASELINE_SECTIONS` are
+        unchanged) and, for a new run, the untrained actor as frame 0 of the learning curve
+        (``evaluation.at_start``); submitted to the background evaluator when there is one."""
         cfg = self.cfg.evaluation
         tasks, self.unfinished = self.unfinished, []
-        if cfg.baseline and not any(t.prefix == BASELINE for t in tasks):
+        if cfg.baseline and not self.baseline_metrics and not any(t.prefix == BASELINE for t in tasks):
             tasks.append(EvalTask(BASELINE, self.frames))
         if cfg.at_start and self.frames == 0:
             tasks.append(self.snapshot(EVAL, for_best=False))

@@ -215,3 +215,29 @@ def test_best_checkpoint_by_success_then_return(tmp_path):
     off = Trainer(config("best_metric="), tmp_path / "off")
     assert not off.consider_best({"eval/success": 1.0, "eval/return": 0.0})
     assert not (tmp_path / "off" / "checkpoints" / "best.pt").exists()
+
+
+def test_a_resume_keeps_the_baseline_unless_what_it_depends_on_changed(tmp_path):
+    """The static weights' evaluation is in the checkpoint: a resume with the same evaluation, reward,
+    weights, env, planner and sim settings does not run it again (only execution settings may differ); one
+    that changes any of them does."""
+    cfg = config("evaluation.baseline=true")
+    trainer = Trainer(cfg, tmp_path / "run")
+    trainer.frames = 64  # past frame 0: no start evaluation of the actor either
+    trainer.baseline_metrics = {"baseline_sfw/success": 0.5, "baseline_sfw/time_to_goal": float("nan")}
+    trainer.save()
+
+    def resumed(*overrides: str) -> tuple[Trainer, list[str]]:
+        again = Trainer(config("evaluation.baseline=true", *overrides), tmp_path / "resumed")
+        again.restore(tmp_path / "run")
+        ran: list[str] = []
+        again.run_now = lambda task: ran.append(task.prefix) or {}  # type: ignore[method-assign]
+        again.record = lambda task, metrics, background: None  # type: ignore[method-assign]
+        again.start_evaluations()
+        return again, ran
+
+    same, ran = resumed("planner.compile=false")  # an execution-only setting
+    assert ran == [] and same.baseline_metrics["baseline_sfw/success"] == 0.5
+    assert math.isnan(same.baseline_metrics["baseline_sfw/time_to_goal"])
+    changed, ran = resumed("planner.v_max=0.5")
+    assert ran == ["baseline_sfw"] and changed.baseline_metrics == {}
