@@ -220,7 +220,8 @@ class Trainer:
                                  notes)
         for line in notes:  # e.g. doors too narrow for the generator: training never crosses them
             warn(f"train: warning: {line} (python -m sfw_rl.worlds check)", self.log_path)
-        # the held-out sets before anything is written into the run folder: a bad one leaves no half run
+        # the held-out sets before the run folder gets more than train.log's warnings (a log is disposable): a bad
+        # one leaves no half run
         self.eval_sets = eval_parts(cfg)
         for parts in [self.parts, *(p for p, _ in self.eval_sets)]:
             check_world_scenarios_reachable(parts.world, parts.scenarios, cfg.sim)

@@ -84,6 +84,7 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
             "discount": torch.full((n,), 0.99)}
     rows = []
     hidden = list(AgentConfig().hidden)
+    gemm_time = min(0.3, min_time / 3)  # the matmul rate's own measurement, before each row
     with tempfile.TemporaryDirectory() as tmp:
         for impl in impls:
             for bs in batch_sizes:
@@ -125,7 +126,6 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
                 for _ in range(3):  # warm-up (and, compiled, the compilation)
                     update()
                 warm = time.perf_counter() - start
-                gemm_time = min(0.3, min_time / 3)
                 rates = {dtype: gemm_gflops(bs, hidden[-1], dtype, device, min_time=gemm_time)
                          for dtype in ([torch.float32, torch.bfloat16] if impl == "bfloat16" else [torch.float32])}
                 rate, cpu_rate = 0.0, 0.0
