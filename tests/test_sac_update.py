@@ -1,6 +1,7 @@
 """The tensor-only SAC update: same losses and gradients as TorchRL's SACLoss, per-network gradient
 clipping, n-step transitions, the memory-mapped replay buffer's exact rollback."""
 
+import io
 import math
 
 import pytest
@@ -287,6 +288,94 @@ def test_compiled_update_equals_eager():
         torch.testing.assert_close(out_c, out_e, rtol=1e-4, atol=1e-5)
     for a, c in zip(eager.sac.parameters(), compiled.sac.parameters(), strict=True):
         torch.testing.assert_close(a, c, rtol=1e-4, atol=1e-5)
+
+
+
+def grad_fn_names(t: torch.Tensor) -> set[str]:
+    """The autograd node types of ``t``'s whole graph."""
+    seen, todo, names = set(), [t.grad_fn], set()
+    while todo:
+        node = todo.pop()
+        if node is None or node in seen:
+            continue
+        seen.add(node)
+        names.add(type(node).__name__)
+        todo += [n for n, _ in node.next_functions]
+    return names
+
+
+def test_bfloat16_output_grad_relu_covers_every_hidden_relu_with_the_same_numbers():
+    """Under bfloat16 a compiled CPU update keeps every hidden ReLU's output (the actor's and every critic
+    pass's), not only the frozen pass's: same losses and gradients, bit for bit, as the in-place relu."""
+    cfg = AgentConfig(hidden=[16, 16], matmul_dtype="bfloat16")
+    results, b = [], batch(8)
+    for flag in (False, True):
+        sac = make_sac(cfg)
+        sac.critic.output_grad_relu = flag
+        obs, act = b["observation"], b["action"]
+        trainable = sac.critic(obs, act, sac.critic.params(torch.bfloat16))
+        loc, _ = sac.actor_params(obs)
+        assert ("ReLUOutputGradBackward" in grad_fn_names(trainable)) == flag
+        assert ("ReLUOutputGradBackward" in grad_fn_names(loc)) == flag
+        with torch.no_grad():  # no gradient, nothing to keep: the in-place relu
+            assert sac.critic(obs, act, sac.critic.params(torch.bfloat16)).grad_fn is None
+        torch.manual_seed(0)
+        out = sac.losses(*(b[k] for k in BATCH_KEYS))
+        (out[0] + out[1] + out[2]).backward()
+        results.append([o.detach() for o in out] + [p.grad for p in sac.parameters() if p.grad is not None])
+    assert len(results[0]) == len(results[1]) > 5
+    for x, y in zip(*results, strict=True):
+        assert torch.equal(x, y)
+
+
+def test_compiled_bfloat16_update_equals_eager_bfloat16():
+    """``agent.compile`` with ``agent.matmul_dtype=bfloat16`` (the fastest update on a CPU with bfloat16
+    matmuls, README "Benchmarks") follows the eager bfloat16 update over three steps (measured: within 1e-6;
+    the graph rounds to bfloat16 where the eager ops do)."""
+    cfg = AgentConfig(hidden=[16, 16], matmul_dtype="bfloat16")
+    eager = Learner(make_sac(cfg), cfg)
+    compiled = Learner(make_sac(cfg), AgentConfig(hidden=[16, 16], matmul_dtype="bfloat16", compile=True))
+    assert compiled.sac.critic.output_grad_relu
+    for i in range(3):
+        b = batch(8, seed=i)
+        torch.manual_seed(i)
+        out_e = eager.step(b)
+        torch.manual_seed(i)
+        out_c = compiled.step(b)
+        torch.testing.assert_close(out_c, out_e, rtol=1e-4, atol=1e-5)
+    for a, c in zip(eager.sac.parameters(), compiled.sac.parameters(), strict=True):
+        torch.testing.assert_close(a, c, rtol=1e-4, atol=1e-5)
+
+
+
+def test_compiled_and_eager_updates_resume_each_others_checkpoints():
+    """The compiled step keeps its Adam state in the ``torch.optim.Adam`` objects, in their format: a
+    checkpoint of either path resumes in the other and both continue alike, and a compiled learner that
+    has already stepped reads the loaded state, not the state it compiled against."""
+    cfg, ccfg = AgentConfig(hidden=[16, 16]), AgentConfig(hidden=[16, 16], compile=True)
+    for src_cfg, dst_cfg in ((ccfg, cfg), (cfg, ccfg)):
+        src, dst, twin = Learner(make_sac(src_cfg), src_cfg), Learner(make_sac(dst_cfg), dst_cfg), None
+        torch.manual_seed(5)
+        dst.step(batch(8, seed=9))  # dst has stepped (and, compiled, compiled) before it loads
+        for i in range(2):
+            torch.manual_seed(i)
+            src.step(batch(8, seed=i))
+        saved = io.BytesIO()  # through a file, as a checkpoint goes (a state_dict shares its tensors)
+        torch.save({"sac": src.sac.state_dict(), "optim": src.state_dict()}, saved)
+        saved.seek(0)
+        sac_state, optim_state = torch.load(saved).values()
+        assert {k: len(v["state"]) for k, v in optim_state.items()} == {"actor": 6, "qvalue": 6, "alpha": 1}
+        assert float(optim_state["qvalue"]["state"][0]["step"]) == 2
+        dst.sac.load_state_dict(sac_state)
+        dst.load_state_dict(optim_state)
+        for learner in (src, dst):
+            torch.manual_seed(7)
+            out = learner.step(batch(8, seed=3))
+            twin = out if twin is None else twin
+        torch.testing.assert_close(out, twin, rtol=1e-4, atol=1e-5)
+        for a, b in zip(src.sac.parameters(), dst.sac.parameters(), strict=True):
+            torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-5)
+        assert float(dst.state_dict()["actor"]["state"][0]["step"]) == 3
 
 
 # ---------------------------------------------------------------------------------------------- n-step

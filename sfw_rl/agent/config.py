@@ -63,13 +63,14 @@ class AgentConfig:
     # "l2" (squared error, the paper's) or "smooth_l1" (Huber with beta 1: a -400 collision target pulls the
     # critic with a bounded gradient instead of one 400x the typical step's)
     critic_loss: str = "l2"
-    # sac: dtype of the hidden layers' matmuls in the update (float32 master weights either way):
-    # "bfloat16" is ~1.2x the updates/s at batch 256 on a CPU with AMX, slower at batch 32 (docs/benchmark-log.md)
+    # sac: dtype of the hidden layers' matmuls in the update (float32 master weights either way): "bfloat16"
+    # needs a CPU with bfloat16 matmuls (AVX512-BF16, AMX) or a GPU; with agent.compile on a Zen 5 it is ~1.5x
+    # the compiled float32 update at batch 256; emulated (AVX2) it is ~13x slower (README "Benchmarks")
     matmul_dtype: str = "float32"
     reward_scale: float = 1.0  # sac: rewards are multiplied by this in the TD target only (not in the logs)
     n_steps: int = 1  # sac, td3: n-step returns (TorchRL MultiStep on the collected batches); 1 = one-step TD
-    # sac: torch.compile the update's loss (forward + backward), ~5-30 s once per process; on this project's
-    # 2-core AMD VM 1.1x eager's updates/s at batch 256 and 1.3x at batch 32 (README "Benchmarks")
+    # sac: torch.compile the whole update (gradients, clipping, Adam, target) into one graph, ~5-40 s once per
+    # process; on this project's 2-core Zen 5 VM ~1.3-1.5x eager's updates/s at batch 256 (README "Benchmarks")
     compile: bool = False
     cudagraphs: bool = False  # sac on CUDA: also capture the compiled step in a CUDA graph ("reduce-overhead")
     td3: TD3Config = field(default_factory=TD3Config)

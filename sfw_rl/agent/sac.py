@@ -10,9 +10,9 @@ plain tensors, so no TensorDict work sits in the hot path and ``torch.compile`` 
   same actor and alpha losses, ``rsample_and_log_prob`` of the TanhNormal at the exact pre-tanh value);
   ``tests/test_sac_update.py`` checks it against ``SACLoss`` on the same parameters and noise;
 * :class:`Learner` owns the optimisers (one Adam per network), clips each network's gradient on its
-  own, soft-updates the target critic with one ``_foreach_lerp_`` and compiles the loss (forward and
-  backward, ``agent.compile``) the way TorchRL's sota SAC compiles its ``update()``; on CUDA it can also
-  capture the compiled step in a CUDA graph (``agent.cudagraphs``).
+  own, soft-updates the target critic with one ``_foreach_lerp_`` and, with ``agent.compile``, compiles
+  that whole step (gradients, clipping, Adam, target) into one graph the way TorchRL's sota SAC compiles
+  its ``update()``; on CUDA it can also capture the compiled step in a CUDA graph (``agent.cudagraphs``).
 """
 
 from __future__ import annotations
@@ -92,7 +92,10 @@ class ReLUOutputGrad(torch.autograd.Function):
     inductor otherwise saves ``out <= 0`` as bools, and its AVX2 CPU kernels convert float masks to and
     from bools element by element: 1.9 ms per [2, 256, 256] mask stored, against 0.06 ms for the eager
     backward (AMD EPYC Zen 2, one thread), which made the compiled update slower than eager at batch 256.
-    Same numbers as ``relu`` (same forward, same backward op)."""
+    Under ``agent.matmul_dtype=bfloat16`` it does so for every hidden ReLU (a float32 mask of a bfloat16
+    activation): 0.9 ms for one [256, 256] mask kernel on a Zen 5, ~2 ms an update in all, which had made
+    the compiled bfloat16 update slower than the eager one. Same numbers as ``relu`` (same forward, same
+    backward op)."""
 
     @staticmethod
     def forward(x: torch.Tensor) -> torch.Tensor:
@@ -112,8 +115,10 @@ class EnsembleCritic(nn.Module):
     """``n`` Q networks (MLP over [observation, action], ReLU) as stacked weights: one batched matmul
     per layer for the whole ensemble. Each member is initialised like ``nn.Linear``.
 
-    ``output_grad_relu`` (set by a :class:`Learner` that compiles on a CPU): a pass through frozen
-    weights that needs gradients uses :class:`ReLUOutputGrad`."""
+    ``output_grad_relu`` (set by a :class:`Learner` that compiles on a CPU): the ReLUs whose compiled
+    backward would otherwise read a boolean mask use :class:`ReLUOutputGrad`: in float32 those of a pass
+    through frozen weights that needs gradients (a trainable pass saves its ReLU outputs as the next
+    layer's inputs anyway), under a lower ``dtype`` every hidden ReLU a gradient flows through."""
 
     output_grad_relu: bool = False
 
@@ -142,8 +147,8 @@ class EnsembleCritic(nn.Module):
         the module's own (the detached critic of the actor loss, the bfloat16 hidden layers)."""
         if params is None:
             params = self.params()
-        frozen_with_grad = (self.output_grad_relu and torch.is_grad_enabled()
-                            and not any(p.requires_grad for p in params))
+        keep_output = self.output_grad_relu and torch.is_grad_enabled() and (
+            params[0].dtype != torch.float32 or not any(p.requires_grad for p in params))
         h = torch.cat([obs, action], -1).to(params[0].dtype)
         h = h.expand(params[0].shape[0], *h.shape)  # every member sees the same batch: [n, B, in]
         for i in range(0, len(params), 2):
@@ -152,16 +157,19 @@ class EnsembleCritic(nn.Module):
             h = torch.baddbmm(params[i + 1], h, params[i])
             if i + 2 < len(params):
                 # in place: baddbmm's backward does not need its output (~10% of the update)
-                h = ReLUOutputGrad.apply(h) if frozen_with_grad else h.relu_()
+                h = ReLUOutputGrad.apply(h) if keep_output else h.relu_()
         return h.squeeze(-1)
 
 
-def mlp_forward(layers: list[nn.Linear], obs: torch.Tensor, dtype: torch.dtype) -> torch.Tensor:
+def mlp_forward(layers: list[nn.Linear], obs: torch.Tensor, dtype: torch.dtype, keep_output: bool = False
+                ) -> torch.Tensor:
     """A ReLU MLP's forward with the hidden layers' matmuls in ``dtype`` (weights cast differentiably,
-    float32 kept as the master copy) and the output layer in float32."""
+    float32 kept as the master copy) and the output layer in float32; ``keep_output``: the ReLUs are
+    :class:`ReLUOutputGrad` (a compiled CPU update, see :class:`EnsembleCritic`)."""
     h = obs.to(dtype)
     for lin in layers[:-1]:
-        h = nn.functional.linear(h, lin.weight.to(dtype), lin.bias.to(dtype)).relu_()
+        h = nn.functional.linear(h, lin.weight.to(dtype), lin.bias.to(dtype))
+        h = ReLUOutputGrad.apply(h) if keep_output and torch.is_grad_enabled() else h.relu_()
     return nn.functional.linear(h.to(layers[-1].weight.dtype), layers[-1].weight, layers[-1].bias)
 
 
@@ -208,7 +216,7 @@ class SAC(nn.Module):
         """The actor's (loc, scale) as the update computes them (``agent.matmul_dtype``)."""
         if self.dtype == torch.float32:
             return self.net(obs)
-        return self.net[1](mlp_forward(self.actor_layers, obs, self.dtype))
+        return self.net[1](mlp_forward(self.actor_layers, obs, self.dtype, self.critic.output_grad_relu))
 
     def sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Reparameterised action and its log-probability (TanhNormal scored at the pre-tanh value)."""
@@ -222,6 +230,10 @@ class SAC(nn.Module):
         ladj = 2.0 * (LOG_2 - z - nn.functional.softplus(-2.0 * z))  # log |d tanh(z)/dz|
         log_prob = (normal - ladj).sum(-1) - self.log_act_scale
         return action, log_prob
+
+    def forward(self, *batch: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """:meth:`losses` (what ``torch.func.functional_call`` runs in the compiled update)."""
+        return self.losses(*batch)
 
     def losses(self, obs, action, reward, next_obs, terminated, discount) -> tuple[torch.Tensor, ...]:
         """(loss_actor, loss_qvalue, loss_alpha, alpha, entropy); reward, terminated, discount: [B]."""
@@ -271,8 +283,15 @@ class Learner:
 
     One Adam per network (actor, critic, temperature); each network's gradient is clipped to its own
     norm (``agent.actor_max_grad_norm``, ``agent.critic_max_grad_norm``; 0 = no clipping); the target
-    critic follows with ``tau``. With ``agent.compile`` the loss's forward and backward are one
-    inductor graph (compiled at the first step, ~10-30 s on a CPU).
+    critic follows with ``tau``.
+
+    With ``agent.compile`` the whole step is one inductor graph (compiled at the first step, ~10-40 s on a
+    CPU), as TorchRL's sota SAC compiles its ``update()``: the gradients come from ``torch.func.grad``
+    over :meth:`SAC.forward` and the clipping, the three Adam steps and the target's lerp are traced with
+    them, so no autograd engine, optimiser ``step()`` or per-op dispatch runs between the kernels. Those
+    had been ~1-1.5 ms of a ~5-7 ms update at batch 256 on one CPU thread (README "Benchmarks"). The
+    Adam state lives in the ``torch.optim.Adam`` objects all the same (created in the same format,
+    updated in place), so checkpoints load into either path.
     """
 
     def __init__(self, sac: SAC, cfg: AgentConfig, device: str = "cpu"):
@@ -286,20 +305,24 @@ class Learner:
         self.target_params = list(sac.critic_target.parameters())
         self.optim = {"actor": torch.optim.Adam(self.actor_params, **kw),
                       "qvalue": torch.optim.Adam(self.critic_params, **kw)}
+        self.max_norm = {"actor": cfg.actor_max_grad_norm, "qvalue": cfg.critic_max_grad_norm, "alpha": 0.0}
         if isinstance(sac.log_alpha, nn.Parameter):
             self.optim["alpha"] = torch.optim.Adam([sac.log_alpha], **kw)
-        self._losses = sac.losses
         sac.critic.output_grad_relu = cfg.compile and torch.device(device).type == "cpu"
         if cfg.compile:
+            names = {p: n for n, p in sac.named_parameters()}
+            self._names = {k: [names[p] for p in o.param_groups[0]["params"]] for k, o in self.optim.items()}
             # the compiled step draws its noise from torch's global generator like the eager one (same
             # numbers, and a checkpointed RNG state resumes it exactly)
             torch._inductor.config.fallback_random = True
-            self._losses = compile_fn(sac.losses, fullgraph=True, dynamic=False,
-                                      mode="reduce-overhead" if cfg.cudagraphs else None)
+            self._compiled = compile_fn(self._compiled_step, fullgraph=True, dynamic=False,
+                                        mode="reduce-overhead" if cfg.cudagraphs else None)
 
     def step(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
         """One SAC update; returns the detached [loss_actor, loss_qvalue, loss_alpha, alpha, entropy]."""
-        out = self._losses(*(batch[k] for k in BATCH_KEYS))
+        if self.cfg.compile:
+            return self._compiled(tuple(batch[k] for k in BATCH_KEYS), self._adam_state())
+        out = self.sac.losses(*(batch[k] for k in BATCH_KEYS))
         for opt in self.optim.values():
             opt.zero_grad(set_to_none=True)
         (out[0] + out[1] + out[2]).backward()
@@ -312,6 +335,53 @@ class Learner:
         with torch.no_grad():
             torch._foreach_lerp_(self.target_params, self.critic_params, self.cfg.tau)
         return torch.stack([o.detach() for o in out])
+
+    def _adam_state(self) -> dict[str, tuple[list[torch.Tensor], ...]]:
+        """Per optimiser: (params, exp_avg, exp_avg_sq, step) lists, the state created as ``torch.optim.Adam``
+        creates it where a parameter has none yet (read at every step: a loaded checkpoint replaces it)."""
+        state = {}
+        for key, opt in self.optim.items():
+            params = opt.param_groups[0]["params"]
+            for p in params:
+                if not opt.state[p]:
+                    opt.state[p] = {"step": torch.zeros((), dtype=torch.float32, device=p.device),
+                                    "exp_avg": torch.zeros_like(p, memory_format=torch.preserve_format),
+                                    "exp_avg_sq": torch.zeros_like(p, memory_format=torch.preserve_format)}
+            state[key] = (params, *([opt.state[p][k] for p in params] for k in ("exp_avg", "exp_avg_sq", "step")))
+        return state
+
+    def _loss_sum(self, params: dict[str, torch.Tensor], batch: tuple[torch.Tensor, ...]
+                  ) -> tuple[torch.Tensor, torch.Tensor]:
+        # tie_weights=False: the actor's weights are named once (``sac.net`` is a module inside ``sac.actor``),
+        # and torch's tying pass over the two paths fails inside a compiled torch.func.grad
+        out = torch.func.functional_call(self.sac, params, batch, tie_weights=False)
+        return out[0] + out[1] + out[2], torch.stack([o.detach() for o in out])
+
+    def _compiled_step(self, batch: tuple[torch.Tensor, ...], state: dict[str, tuple[list[torch.Tensor], ...]]
+                       ) -> torch.Tensor:
+        """:meth:`step`'s eager path as one traceable function: the same gradients (each network's own
+        loss reaches only it, through the detached critic of the actor loss), the same clipping as
+        ``clip_grad_norm_``, the same Adam arithmetic as ``torch.optim.Adam`` (no weight decay, no amsgrad),
+        in place on the parameters and the optimisers' state."""
+        params = {n: p.detach() for key, (ps, *_) in state.items() for n, p in zip(self._names[key], ps, strict=True)}
+        grads, out = torch.func.grad(self._loss_sum, has_aux=True)(params, batch)
+        with torch.no_grad():
+            for key, (ps, exp_avg, exp_avg_sq, steps) in state.items():
+                gs = [grads[n] for n in self._names[key]]
+                if self.max_norm[key] > 0:
+                    total = torch.linalg.vector_norm(torch.stack([torch.linalg.vector_norm(g) for g in gs]))
+                    coef = (self.max_norm[key] / (total + 1e-6)).clamp(max=1.0)
+                    gs = [g * coef for g in gs]
+                group = self.optim[key].param_groups[0]
+                lr, (beta1, beta2), eps = group["lr"], group["betas"], group["eps"]
+                for p, g, m, v, t in zip(ps, gs, exp_avg, exp_avg_sq, steps, strict=True):
+                    t.add_(1)
+                    m.lerp_(g, 1 - beta1)
+                    v.mul_(beta2).addcmul_(g, g, value=1 - beta2)
+                    denom = v.sqrt() / (1 - beta2**t).sqrt() + eps
+                    p.sub_(m / denom * (lr / (1 - beta1**t)))
+            torch._foreach_lerp_(self.target_params, self.critic_params, self.cfg.tau)
+        return out
 
     def state_dict(self) -> dict:
         return {k: o.state_dict() for k, o in self.optim.items()}

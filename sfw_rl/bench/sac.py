@@ -48,11 +48,12 @@ def gemm_gflops(batch: int, width: int, dtype: torch.dtype = torch.float32, devi
 
 
 def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
-              impls=("sacloss", "eager", "compile", "bfloat16")) -> list[dict]:
+              impls=("sacloss", "eager", "compile", "bfloat16", "compile_bfloat16")) -> list[dict]:
     """SAC gradient updates/s (actor, twin critics, alpha, target update, sampling included) on a filled
     replay buffer: ``eager`` / ``compile`` = the training's update (``agent/sac.py``: tensor-only loss,
     ensemble critic, per-network clipping; ``agent.compile``), ``bfloat16`` = eager with
-    ``agent.matmul_dtype=bfloat16`` (hidden-layer matmuls in bfloat16), ``sacloss`` = TorchRL's ``SACLoss`` over a
+    ``agent.matmul_dtype=bfloat16`` (hidden-layer matmuls in bfloat16), ``compile_bfloat16`` = both options,
+    ``sacloss`` = TorchRL's ``SACLoss`` over a
     ``TensorDictReplayBuffer`` with one Adam and one clip over all parameters (the update before issue 16).
 
     Each row also carries the update's roofline: its matmul flops (:func:`update_gemm_flops`) over this
@@ -88,8 +89,9 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
     with tempfile.TemporaryDirectory() as tmp:
         for impl in impls:
             for bs in batch_sizes:
-                cfg = AgentConfig(batch_size=bs, compile=impl == "compile",
-                                  matmul_dtype="bfloat16" if impl == "bfloat16" else "float32")
+                bf16 = impl.endswith("bfloat16")
+                cfg = AgentConfig(batch_size=bs, compile=impl.startswith("compile"),
+                                  matmul_dtype="bfloat16" if bf16 else "float32")
                 if impl == "sacloss":
                     actor = make_actor(OBS, spec, cfg).to(device)
                     qnet = MLP(in_features=OBS + ACT, out_features=1, num_cells=list(cfg.hidden),
@@ -127,7 +129,7 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
                     update()
                 warm = time.perf_counter() - start
                 rates = {dtype: gemm_gflops(bs, hidden[-1], dtype, device, min_time=gemm_time)
-                         for dtype in ([torch.float32, torch.bfloat16] if impl == "bfloat16" else [torch.float32])}
+                         for dtype in ([torch.float32, torch.bfloat16] if bf16 else [torch.float32])}
                 rate, cpu_rate = 0.0, 0.0
                 for _ in range(3):  # best of 3; CPU-time rate too, which other work on the cores moves less
                     c0, t0, k = time.process_time(), time.perf_counter(), 0
@@ -139,7 +141,7 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
                     cpu_rate = max(cpu_rate, k / max(time.process_time() - c0, 1e-9))
                 flops = update_gemm_flops(OBS, ACT, list(cfg.hidden), bs)
                 gflops = rates[torch.float32]
-                if impl == "bfloat16":  # hidden layers at the bfloat16 rate, output layers at float32's
+                if bf16:  # hidden layers at the bfloat16 rate, output layers at float32's
                     out_flops = update_gemm_flops(OBS, ACT, list(cfg.hidden), bs, output_layers_only=True)
                     gflops = rates[torch.bfloat16]
                     seconds = (flops - out_flops) / (gflops * 1e9) + out_flops / (rates[torch.float32] * 1e9)
@@ -151,7 +153,7 @@ def bench_sac(device: str = "cpu", batch_sizes=(256, 32), min_time: float = 2.0,
                              "gemm_gflop_per_update": flops / 1e9, "gemm_gflops": gflops,
                              "gemm_gflops_float32": rates[torch.float32],
                              "ceiling_updates_per_s": ceiling, "of_ceiling": rate / ceiling})
-                print(f"sac {impl:8s} B={bs:4d}: {rate:7.1f} updates/s, {cpu_rate:7.1f} per CPU-second "
+                print(f"sac {impl:16s} B={bs:4d}: {rate:7.1f} updates/s, {cpu_rate:7.1f} per CPU-second "
                       f"(warm-up {warm:.1f} s); matmuls {flops / 1e9:.3f} GFLOP at {gflops:.0f} GFLOP/s -> "
                       f"ceiling {ceiling:.0f} updates/s ({rate / ceiling:.0%} of it)", flush=True)
     return rows
