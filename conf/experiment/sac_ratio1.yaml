@@ -7,8 +7,9 @@ defaults:
 name: sac_ratio1
 agent:
   updates_per_batch: 256  # = collector.frames_per_batch: ratio 1
-  # the compiled update: 1.1x eager's updates/s at batch 256 on the 2-core AMD VM (66 vs 74 min projected,
-  # docs/benchmark-log.md, 2026-12-17); ~5-30 s of compilation once
+  # the whole update compiled into one graph: ~1.2-1.5x eager's updates/s at batch 256 on the 2-core Zen 5 VM
+  # (docs/benchmark-log.md, 2026-12-25); ~5-40 s of compilation once. On a CPU with bfloat16 matmuls
+  # (AVX512-BF16, AMX) agent.matmul_dtype=bfloat16 adds ~1.2-1.4x (emulated on AVX2: far slower)
   compile: true
 collector: {kind: multi_async, workers: 1, frames_per_batch: 256, total_frames: 300000}
 # the evaluations in a process of their own, one thread, in the collector's idle time: the learner never
