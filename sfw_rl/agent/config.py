@@ -70,7 +70,7 @@ class AgentConfig:
     reward_scale: float = 1.0  # sac: rewards are multiplied by this in the TD target only (not in the logs)
     n_steps: int = 1  # sac, td3: n-step returns (TorchRL MultiStep on the collected batches); 1 = one-step TD
     # sac: torch.compile the whole update (gradients, clipping, Adam, target) into one graph, ~5-40 s once per
-    # process; on this project's 2-core Zen 5 VM ~1.3-1.5x eager's updates/s at batch 256 (README "Benchmarks")
+    # process; on this project's 2-core Zen 5 VM ~1.2-1.5x eager's updates/s at batch 256 (README "Benchmarks")
     compile: bool = False
     cudagraphs: bool = False  # sac on CUDA: also capture the compiled step in a CUDA graph ("reduce-overhead")
     td3: TD3Config = field(default_factory=TD3Config)
