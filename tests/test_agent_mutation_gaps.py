@@ -23,7 +23,7 @@ from sfw_rl.agent.sac import (
     Learner,
     SACAlgorithm,
 )
-from tests.test_sac_update import ACT, OBS, SPEC, batch, make_sac, rows, torchrl_loss
+from tests.test_sac_update import ACT, OBS, SPEC, batch, grad_fn_names, make_sac, rows, torchrl_loss
 
 NO_CLIP = {"actor_max_grad_norm": 0, "critic_max_grad_norm": 0}
 
@@ -207,25 +207,13 @@ def test_bfloat16_runs_every_hidden_matmul_of_the_update_in_bfloat16(dtype):
 def test_only_the_frozen_critic_pass_keeps_relu_outputs():
     """output_grad_relu changes only the actor loss's pass through frozen critic weights: the critic's
     trainable pass keeps the in-place relu anywhere in its graph (not just next to the output)."""
-
-    def node_names(t: torch.Tensor) -> set[str]:
-        seen, todo, names = set(), [t.grad_fn], set()
-        while todo:
-            node = todo.pop()
-            if node is None or node in seen:
-                continue
-            seen.add(node)
-            names.add(type(node).__name__)
-            todo += [n for n, _ in node.next_functions]
-        return names
-
     obs, act = batch(4)["observation"], batch(4)["action"]
     critic = make_sac(AgentConfig(hidden=[16, 16])).critic
     for flag in (False, True):
         critic.output_grad_relu = flag
-        assert not any("ReLUOutputGrad" in n for n in node_names(critic(obs, act)))
+        assert not any("ReLUOutputGrad" in n for n in grad_fn_names(critic(obs, act)))
     frozen = critic(obs, act.requires_grad_(), [p.detach() for p in critic.params()])
-    assert any("ReLUOutputGrad" in n for n in node_names(frozen))
+    assert any("ReLUOutputGrad" in n for n in grad_fn_names(frozen))
 
 
 # ---------------------------------------------------------------------------------------------- exploration

@@ -275,9 +275,14 @@ def test_output_grad_relu_gives_the_same_gradients():
     assert any("ReLUOutputGrad" in n for n in names), names
 
 
-def test_compiled_update_equals_eager():
-    cfg = AgentConfig(hidden=[16, 16])
-    eager, compiled = Learner(make_sac(cfg), cfg), Learner(make_sac(cfg), AgentConfig(hidden=[16, 16], compile=True))
+@pytest.mark.parametrize("dtype", ["float32", "bfloat16"])
+def test_compiled_update_equals_eager(dtype):
+    """``agent.compile`` follows the eager update over three steps, in float32 and with
+    ``agent.matmul_dtype=bfloat16`` (the fastest update on a CPU with bfloat16 matmuls, README "Benchmarks";
+    measured within 1e-6: the graph rounds to bfloat16 where the eager ops do)."""
+    cfg = AgentConfig(hidden=[16, 16], matmul_dtype=dtype)
+    eager = Learner(make_sac(cfg), cfg)
+    compiled = Learner(make_sac(cfg), AgentConfig(hidden=[16, 16], matmul_dtype=dtype, compile=True))
     assert compiled.sac.critic.output_grad_relu and not eager.sac.critic.output_grad_relu
     for i in range(3):
         b = batch(8, seed=i)
@@ -288,7 +293,6 @@ def test_compiled_update_equals_eager():
         torch.testing.assert_close(out_c, out_e, rtol=1e-4, atol=1e-5)
     for a, c in zip(eager.sac.parameters(), compiled.sac.parameters(), strict=True):
         torch.testing.assert_close(a, c, rtol=1e-4, atol=1e-5)
-
 
 
 def grad_fn_names(t: torch.Tensor) -> set[str]:
@@ -326,26 +330,6 @@ def test_bfloat16_output_grad_relu_covers_every_hidden_relu_with_the_same_number
     assert len(results[0]) == len(results[1]) > 5
     for x, y in zip(*results, strict=True):
         assert torch.equal(x, y)
-
-
-def test_compiled_bfloat16_update_equals_eager_bfloat16():
-    """``agent.compile`` with ``agent.matmul_dtype=bfloat16`` (the fastest update on a CPU with bfloat16
-    matmuls, README "Benchmarks") follows the eager bfloat16 update over three steps (measured: within 1e-6;
-    the graph rounds to bfloat16 where the eager ops do)."""
-    cfg = AgentConfig(hidden=[16, 16], matmul_dtype="bfloat16")
-    eager = Learner(make_sac(cfg), cfg)
-    compiled = Learner(make_sac(cfg), AgentConfig(hidden=[16, 16], matmul_dtype="bfloat16", compile=True))
-    assert compiled.sac.critic.output_grad_relu
-    for i in range(3):
-        b = batch(8, seed=i)
-        torch.manual_seed(i)
-        out_e = eager.step(b)
-        torch.manual_seed(i)
-        out_c = compiled.step(b)
-        torch.testing.assert_close(out_c, out_e, rtol=1e-4, atol=1e-5)
-    for a, c in zip(eager.sac.parameters(), compiled.sac.parameters(), strict=True):
-        torch.testing.assert_close(a, c, rtol=1e-4, atol=1e-5)
-
 
 
 def test_compiled_and_eager_updates_resume_each_others_checkpoints():
