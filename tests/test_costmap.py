@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from sfw_rl.planner import PlannerConfig, SFWPlanner
-from sfw_rl.planner.costmap import LocalCostmap
+from sfw_rl.planner.costmap import _NONE, LocalCostmap, _doubling_steps
 from sfw_rl.planner.perception import PlannerInput
 from sfw_rl.planner.sfw import costmap_from_distance
 from sfw_rl.sim.maps import build_world_tensors
@@ -138,6 +138,47 @@ def test_compiled_transform_gives_the_same_distances():
     assert (a[0] == 0).any() and (a[0] > eager.k ** 2).any()  # marked cells and cells with none in reach
     assert torch.equal(eager.lookup(*a, inp.pose[:, :1], inp.pose[:, 1:2]),
                        compiled.lookup(*b, inp.pose[:, :1], inp.pose[:, 1:2]))
+
+
+def test_doubling_steps_reach_every_offset_exactly():
+    """The x pass's shifts sum to k and their subset sums are exactly 0..k, so the min-plus steps find every
+    mark within k cells at its own distance and none beyond (k = 11 is the default: 4 steps, not 22 taps)."""
+    assert _doubling_steps(11) == [1, 2, 4, 4]
+    for k in range(1, 40):
+        steps = _doubling_steps(k)
+        sums = {0}
+        for s in steps:
+            sums |= {x + s for x in sums}
+        assert sum(steps) == k and sums == set(range(k + 1)) and len(steps) <= math.floor(math.log2(k)) + 2
+
+
+@pytest.mark.parametrize("inflation", [0.55, 0.3, 0.1])
+def test_transform_equals_every_offset_form(inflation):
+    """The transform (doubling along x, every offset along y) equals the plain truncated separable form
+    min over |dx|, |dy| <= k of mark + dx^2 + dy^2 exactly, eager bytes and compiled floats, on random
+    marks dense and sparse, at the region's edges too."""
+    args = (5.0, 0.05, inflation, 0.05, 3.0, 2.5, 1.5, torch.device("cpu"), torch.float32)
+    eager, compiled = LocalCostmap(*args), LocalCostmap(*args, compile=True)
+    q, k = eager.q, eager.k
+    n = 2 * (q + k) + 1
+    g = torch.Generator().manual_seed(7)
+    density = torch.tensor([0.002, 0.02, 0.2]).repeat_interleave(2).view(-1, 1, 1)
+    marked = torch.rand(6, n, n, generator=g) < density
+    marked[0, :, 0] = marked[0, -1, :] = True  # marks along two edges
+    base = torch.where(marked, 0, _NONE)
+    want = base[:, :, k:k + 2 * q + 1].long()
+    for dx in range(1, k + 1):
+        want = torch.minimum(want, torch.minimum(base[:, :, k + dx:k + dx + 2 * q + 1],
+                                                 base[:, :, k - dx:k - dx + 2 * q + 1]).long() + dx * dx)
+    want = want.clamp(max=k * k + 1)
+    rows = want[:, k:k + 2 * q + 1]
+    for dy in range(1, k + 1):
+        rows = torch.minimum(rows, torch.minimum(want[:, k + dy:k + dy + 2 * q + 1],
+                                                 want[:, k - dy:k - dy + 2 * q + 1]) + dy * dy)
+    for lc in (eager, compiled):
+        got = lc._transform(base.to(lc.grid_dtype))
+        assert got.dtype == lc.grid_dtype and torch.equal(got.long(), rows)
+    assert (rows == 0).any() and (rows > k * k).any() and ((rows > 0) & (rows <= k * k)).any()
 
 
 def test_config_validation():

@@ -85,7 +85,8 @@ def test_config_validation_names_the_field():
              ({"inflation_radius": 0.6}, "planner.inflation_radius"),  # 12 cells: beyond the laser costmap's kernel
              ({"costmap_resolution": 0.04}, "planner.inflation_radius"),
              ({"laser_stride": 0}, "planner.laser_stride"),
-             ({"obstacle_mode": "max"}, "planner.obstacle_mode")]
+             ({"obstacle_mode": "max"}, "planner.obstacle_mode"), ({"group_rows": -1}, "planner.group_rows"),
+             ({"group_rows": 2.5}, "planner.group_rows")]
     for kw, field in cases:
         with pytest.raises(ValueError, match=field):
             replace(PlannerConfig(), **kw).validate()
@@ -228,6 +229,40 @@ def test_rows_are_independent(default_wt):
             assert torch.allclose(one.costs[0], full.costs[i], atol=1e-5)
 
 
+def test_row_groups_sort_rows_by_people_then_laser_points(default_wt):
+    """Below 2 x group_rows rows one group; above, B // group_rows groups of at least group_rows rows that
+    hold every row once, in the order of (perceived people, laser points)."""
+    cfg = PlannerConfig(group_rows=8)
+    inp = random_inputs(default_wt, 37, 9, cfg, seed=41)
+    assert [len(g) for g in SFWPlanner(cfg, default_wt).row_groups(inp.index(slice(0, 15)))] == [15]
+    assert [len(g) for g in SFWPlanner(replace(cfg, group_rows=0), default_wt).row_groups(inp)] == [37]
+    groups = SFWPlanner(cfg, default_wt).row_groups(inp)
+    assert [len(g) for g in groups] == [10, 9, 9, 9]
+    order = torch.cat(groups)
+    assert torch.equal(order.sort().values, torch.arange(37))
+    key = [(int(inp.people_mask[r].sum()), int(inp.laser_mask[r].sum())) for r in order]
+    assert key == sorted(key) and len(set(key)) > 4
+
+
+@pytest.mark.parametrize("prediction", ["exact", "cheap"])
+def test_grouped_rows_give_the_ungrouped_decisions(default_wt, prediction):
+    """Planning a batch in groups of similar rows changes nothing a caller sees: the same choices, costs,
+    validity and trajectories, row for row, also when every row of some group has w_s = 0 (the social work
+    is still computed for them, as the ungrouped batch does when any of its rows weighs it)."""
+    cfg = PlannerConfig(prediction=prediction, laser_stride=10)
+    inp = random_inputs(default_wt, 48, 8, cfg, seed=43, near_goal_fraction=0.3)
+    w = random_weights(48, seed=44)
+    w[inp.people_mask.sum(-1) <= 3, 4] = 0.0  # the groups of the fewest people weigh no social work
+    grouped, whole = SFWPlanner(replace(cfg, group_rows=8), default_wt), SFWPlanner(cfg, default_wt)
+    groups = grouped.row_groups(inp)
+    assert len(groups) == 6 and (w[groups[0], 4] == 0).all() and len(whole.row_groups(inp)) == 1
+    a, b = grouped.plan(inp, w, trajectories=True), whole.plan(inp, w, trajectories=True)
+    assert torch.equal(a.chosen, b.chosen) and torch.equal(a.source, b.source) and torch.equal(a.valid, b.valid)
+    assert torch.equal(a.cmd, b.cmd) and torch.equal(a.trajectories, b.trajectories)
+    assert torch.allclose(a.terms, b.terms, rtol=1e-6, atol=1e-6) and torch.equal(a.total.isinf(), b.total.isinf())
+    assert (a.terms[groups[0], :, 4] > 0).any()
+
+
 def test_dwa_skip_equals_sfw_with_zero_social_weight(default_wt):
     """DWA (w_s = 0 on every row) skips the social work; its choices equal the SFW planner's with w_s = 0
     computed with the social work present (forced by one extra row with w_s > 0)."""
@@ -285,8 +320,11 @@ def test_compiled_planner_matches_eager(default_wt, prediction):
     cases = [(random_inputs(default_wt, 24, 6, cfg, seed=31, near_goal_fraction=0.3), random_weights(24, seed=32)),
              (random_inputs(default_wt, 1, 3, cfg, seed=33, min_people=3), random_weights(1, seed=34)),
              (random_inputs(default_wt, 3, 0, cfg, seed=35), random_weights(3, seed=36))]
+    grouped = SFWPlanner(replace(cfg, compile=True, group_rows=2), default_wt)  # groups of 2-3 rows, one graph
     for inp, w in cases:
         a, b = eager.plan(inp, w), compiled.plan(inp, w)
+        if inp.batch_size >= 4:
+            assert torch.equal(grouped.plan(inp, w).chosen, a.chosen)
         assert torch.equal(a.chosen, b.chosen) and torch.equal(a.source, b.source)
         assert torch.allclose(a.cmd, b.cmd, atol=1e-6)
         assert torch.allclose(a.terms, b.terms, rtol=1e-4, atol=1e-4)

@@ -29,6 +29,10 @@ def main(argv: list[str] | None = None) -> None:
                     help="batch sizes (default: 1 64 256 1024 4096 for all, fewer for sim/planner alone)")
     ap.add_argument("--people", type=int, nargs="+", default=None,
                     help="pedestrian counts (default: 0 4 8 16 for all, 8 for sim/planner alone)")
+    ap.add_argument("--mixed-people", action="store_true",
+                    help="planner benchmark: each row perceives 0 to --people pedestrians (drawn) instead of exactly")
+    ap.add_argument("--group-rows", type=int, default=None,
+                    help="planner benchmark: the planner's group_rows (default: the config's; 0 = one group)")
     ap.add_argument("--steps", type=int, default=500, help="recording benchmark: steps of the synthetic episode")
     ap.add_argument("--eval", action="store_true",
                     help="recording benchmark: time a whole evaluation rollout with and without recording instead")
@@ -49,7 +53,8 @@ def main(argv: list[str] | None = None) -> None:
     if args.what in ("planner", "all"):
         from sfw_rl.bench.planner import bench_planner
 
-        report(bench_planner(args.device, batch_sizes=sizes, people=people, min_time=args.min_time))
+        report(bench_planner(args.device, batch_sizes=sizes, people=people, min_time=args.min_time,
+                             mixed=args.mixed_people, group_rows=args.group_rows))
     if args.what in ("sac", "all"):
         from sfw_rl.bench.sac import bench_sac
 

@@ -109,6 +109,10 @@ class PlannerConfig:
     weights: list[float] = field(default_factory=lambda: list(DEFAULT_WEIGHTS))
     tie_eps: float = 1e-5  # totals within this of the best count as tied (then higher v, lower |w|)
     compile: bool = False  # torch.compile the rollout step (slow first call; see docs/planner.md)
+    # a batch of at least 2 x group_rows rows is planned in groups of at least group_rows rows of similar
+    # people and laser-point counts, so a group pads its rows only to its own largest counts (same choices;
+    # docs/planner.md "Performance"); 0 = always one group
+    group_rows: int = 256
 
     @property
     def steps(self) -> int:
@@ -176,6 +180,8 @@ def validate_planner_config(cfg) -> None:
         raise _fail("n_w", f"must be odd and >= 1 (symmetric around 0), got {cfg.n_w}")
     if cfg.laser_stride < 1:
         raise _fail("laser_stride", f"must be >= 1, got {cfg.laser_stride}")
+    if not (isinstance(cfg.group_rows, int) and cfg.group_rows >= 0):
+        raise _fail("group_rows", f"must be an integer >= 0 (0: one group), got {cfg.group_rows!r}")
     if cfg.costmap not in COSTMAPS:
         raise _fail("costmap", f"expected one of {COSTMAPS}, got {cfg.costmap!r}")
     if cfg.max_recoveries < 0:

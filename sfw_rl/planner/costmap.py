@@ -10,9 +10,9 @@ implicit (docs/planner.md, "Local costmap", says where this departs from nav2).
 
 Only the part of the window a rollout can reach (``reach`` metres around the robot) gets inflated costs:
 rollouts never leave it, and the distance transform is the costly part. The transform is a truncated
-separable squared-distance transform over ``ceil(inflation / resolution)`` cell offsets in uint8 (float32
-when compiled; squared cell distances up to 121 fit), a loop over kernel offsets only, never over rows,
-beams or cells.
+separable squared-distance transform out to ``k = ceil(inflation / resolution)`` cells in uint8 (float32
+when compiled; squared cell distances up to 121 fit): along x a 1-D distance by doubling (log2(k) + 1
+shifted minimums), along y every offset up to k; loops over shifts only, never over rows, beams or cells.
 """
 
 from __future__ import annotations
@@ -25,6 +25,19 @@ from torch import Tensor
 from sfw_rl.compiling import compile_fn
 
 _NONE = 130  # "free cell": above every squared offset that counts (k^2 = 121), _NONE + k^2 < 256
+
+
+def _doubling_steps(k: int) -> list[int]:
+    """Shifts 1, 2, 4, ... plus one remainder, summing to ``k``, whose same-sign subset sums are every
+    integer 0..k: min-plus steps ``d = min(d, d[x - s] + s, d[x + s] + s)`` over them give the exact 1-D
+    distance (|dx| up to k) to the nearest zero of a 0 / free array, in log2(k) + 1 steps."""
+    steps, total = [], 0
+    while total + (total + 1) <= k:
+        steps.append(total + 1)
+        total += total + 1
+    if total < k:
+        steps.append(k - total)
+    return steps
 
 
 class LocalCostmap:
@@ -57,16 +70,19 @@ class LocalCostmap:
     def _transform_impl(self, base: Tensor) -> Tensor:
         """Squared cell distance [B, side, side] (``grid_dtype``) of each query cell to the nearest mark of
         ``base`` [B, n, n] (0 marked, ``_NONE`` free), truncated: values above k^2 mean none within the
-        kernel. Only adds, minimums and a clamp (no multiply: inductor has no vector byte multiply on AVX2)."""
+        kernel. Only adds, minimums, clamps and one square of values up to k + 1 (inductor has no vector byte
+        multiply on AVX2, so the compiled grid is float32; eager bytes hold every value here)."""
         q, k = self.q, self.k
-        # pass 1, along x, for the query columns (only adds and minimums)
-        g = base[:, :, k:k + 2 * q + 1]
-        for dx in range(1, k + 1):
-            d2 = dx * dx
-            g = torch.minimum(g, base[:, :, k + dx:k + dx + 2 * q + 1] + d2)
-            g = torch.minimum(g, base[:, :, k - dx:k - dx + 2 * q + 1] + d2)
-        g = g.clamp(max=k * k + 1)  # > k^2: no mark within the kernel in this row
-        # pass 2, along y, for the query rows
+        # pass 1, along x, on the binary marks: the 1-D distance to the nearest mark within k cells by
+        # doubling, since |dx| splits into same-sign steps (``_doubling_steps``: 4 steps for k = 11 instead
+        # of 2k taps); each step leaves its shift's cells out at both ends, so the query columns remain
+        g = base
+        for s in _doubling_steps(k):
+            width = g.shape[2] - 2 * s
+            g = torch.minimum(g[:, :, s:s + width], torch.minimum(g[:, :, 2 * s:], g[:, :, :width]) + s)
+        g = g.clamp(max=k + 1)  # k + 1: no mark within the kernel in this row (free cells start at _NONE)
+        g = (g * g).clamp(max=k * k + 1)
+        # pass 2, along y, for the query rows: squared distances do not split into steps, so every offset
         dist2 = g[:, k:k + 2 * q + 1]
         for dy in range(1, k + 1):
             d2 = dy * dy

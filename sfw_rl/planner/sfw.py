@@ -457,9 +457,42 @@ class SFWPlanner:
         use the approach trajectory if it is valid; else the lowest-cost valid grid candidate (ties:
         higher v, then lower |w|); when every candidate is rejected, stop.
         """
-        inp = self._compacted(inp.to(self.device, self.dtype))
+        inp = inp.to(self.device, self.dtype)
         weights = torch.as_tensor(weights).to(self.device, self.dtype)
         check_weights(weights, inp.batch_size)
+        # one decision for the whole batch, so a row's C_s never depends on which group it lands in
+        social = bool((weights[:, 4] > 0).any())
+        groups = self.row_groups(inp)
+        if len(groups) == 1:
+            return self._plan_rows(inp, weights, trajectories, social)
+        outs = [self._plan_rows(inp.index(rows), weights[rows], trajectories, social) for rows in groups]
+        back = torch.argsort(torch.cat(groups))  # each row's place in the concatenated groups
+
+        def merged(name: str) -> Tensor | None:
+            parts = [getattr(o, name) for o in outs]
+            return None if parts[0] is None else torch.cat(parts)[back]
+
+        return PlannerOutput(**{f.name: merged(f.name) for f in fields(PlannerOutput)})
+
+    def row_groups(self, inp: PlannerInput) -> list[Tensor]:
+        """Row indices of the groups a batch is planned in: one group below ``2 * group_rows`` rows, else
+        ``B // group_rows`` groups of consecutive rows in the order of (perceived people, laser points).
+
+        Every row is padded to its batch's largest people and laser-point counts (:func:`compact`), so
+        rows with few of either pay for the crowded ones; a group pads only to its own. The choices are
+        the same: a row's rollout never reads another row (only the order of a sum over padding zeros
+        may change, in the last bit)."""
+        b, size = inp.batch_size, int(self.cfg.group_rows)
+        if size == 0 or b < 2 * size:
+            return [torch.arange(b, device=self.device)]
+        key = inp.people_mask.sum(-1) * (inp.laser_mask.shape[1] + 1) + inp.laser_mask.sum(-1)
+        order = torch.argsort(key, stable=True)
+        n = b // size
+        return list(order.tensor_split(n))
+
+    def _plan_rows(self, inp: PlannerInput, weights: Tensor, trajectories: bool, social: bool) -> PlannerOutput:
+        """:meth:`plan` for one group of rows: drop the padding no row of it needs, then decide."""
+        inp = self._compacted(inp)
         if self.cfg.compile and inp.batch_size == 1:
             # a compiled step specialises on size-1 dims: plan the row twice rather than compile again; as a
             # real copy, since an expanded row's zero stride would fail the graph's stride guards all the same
@@ -467,18 +500,16 @@ class SFWPlanner:
                 return None if t is None else t.expand(2, *t.shape[1:]).contiguous()
 
             two = PlannerInput(**{f.name: twice(getattr(inp, f.name)) for f in fields(PlannerInput)})
-            out = self._decide(two, weights.expand(2, 5), trajectories)
+            out = self._decide(two, weights.expand(2, 5), trajectories, social)
             return PlannerOutput(**{f.name: None if getattr(out, f.name) is None else getattr(out, f.name)[:1]
                                     for f in fields(PlannerOutput)})
-        return self._decide(inp, weights, trajectories)
+        return self._decide(inp, weights, trajectories, social)
 
-    def _decide(self, inp: PlannerInput, weights: Tensor, trajectories: bool) -> PlannerOutput:
-        """:meth:`plan` on a compacted input with checked weights."""
+    def _decide(self, inp: PlannerInput, weights: Tensor, trajectories: bool, social: bool) -> PlannerOutput:
+        """:meth:`plan` on a compacted input with checked weights; ``social``: whether any row of the
+        whole batch weighs the social work (else C_s is skipped, 0)."""
         cfg = self.cfg
         b = inp.batch_size
-        weights = torch.as_tensor(weights).to(self.device, self.dtype)
-        check_weights(weights, b)
-        social = bool((weights[:, 4] > 0).any())
         grid = self.candidates.unsqueeze(0).expand(b, -1, -1)
         approach = self.approach_command(inp)
         dist = torch.linalg.vector_norm(inp.goal - inp.pose[:, :2], dim=-1)
