@@ -128,7 +128,7 @@ def make_collector(cfg: TrainConfig, parts: EnvParts, policy, total_frames: int)
 # the settings a run's meaning depends on: a resume that changes any of them is named (``Trainer`` resume), except
 # those that change only how it executes (the same numbers up to float rounding: README, docs/benchmark-log.md)
 RUN_SECTIONS = ("scenario", "evaluation", "reward", "weights", "agent", "env", "planner", "sim", "collector")
-EXECUTION_ONLY = frozenset({"device", "threads", "background", "compile"})
+EXECUTION_ONLY = frozenset({"device", "threads", "background", "compile", "group_rows"})
 # what the static baseline's evaluation depends on: a resume that changes none of it keeps the checkpoint's
 # baseline instead of evaluating the same weights on the same episodes again
 BASELINE_SECTIONS = ("evaluation", "reward", "weights", "env", "planner", "sim")

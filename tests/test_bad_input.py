@@ -258,10 +258,11 @@ def test_a_new_run_never_overwrites_an_old_one(tmp_path):
     assert finish.returncode == 0 and "finishing: 64 frames already trained" in finish.stdout, finish.stderr[-2000:]
     assert json.loads((run / "summary.json").read_text())["frames"] == 64
     assert "warning" not in finish.stderr
-    # resumed for more frames under other settings: it trains, and names what it changes (not the threads)
+    # resumed for more frames under other settings: it trains, and names what it changes (not the threads or
+    # the planner's row groups, which change only how it runs)
     longer = [o for o in small if not o.startswith("collector.total_frames")]
     more = _run(tmp_path, "sfw_rl.train", *longer, "collector.total_frames=128", "reward.c_s=1.0", "threads=1",
-                f"resume={run}")
+                "planner.group_rows=0", f"resume={run}")
     assert more.returncode == 0, more.stderr[-2000:]
     assert ("with settings that differ from the run's: reward.c_s: 2.5 in the checkpoint, 1.0 now; "
             "collector.total_frames: 64 in the checkpoint, 128 now. The run goes on with this command's") in more.stderr
