@@ -369,10 +369,11 @@ class Learner:
             for key, (ps, exp_avg, exp_avg_sq, steps) in state.items():
                 gs = [grads[n] for n in self._names[key]]
                 if self.max_norm[key] > 0:
-                    total = torch.linalg.vector_norm(torch.stack([torch.linalg.vector_norm(g) for g in gs]))
-                    coef = (self.max_norm[key] / (total + 1e-6)).clamp(max=1.0)
+                    coef = (self.max_norm[key] / (torch.nn.utils.get_total_norm(gs) + 1e-6)).clamp(max=1.0)
                     gs = [g * coef for g in gs]
                 group = self.optim[key].param_groups[0]
+                # Adam's arithmetic written out: torch.optim.adam.adam traces too (capturable=True), but the
+                # compiled step ran ~7% slower with it (docs/benchmark-log.md, 2026-12-25)
                 lr, (beta1, beta2), eps = group["lr"], group["betas"], group["eps"]
                 for p, g, m, v, t in zip(ps, gs, exp_avg, exp_avg_sq, steps, strict=True):
                     t.add_(1)
