@@ -45,16 +45,17 @@ def bench_planner(device: str = "cpu", batch_sizes=(1, 64, 256, 1024, 4096), peo
         planner = SFWPlanner(cfg, wt)
         for p in people:
             label = f"0-{p}" if mixed else p  # how many people a row perceives
+            least = 0 if mixed else p
             if (pred, p) not in reference:
                 ref = ScalarPlanner(cfg, wt_host)
-                states = scalar_states(random_inputs(wt_host, 3, p, cfg, seed=1, min_people=0 if mixed else p,
+                states = scalar_states(random_inputs(wt_host, 3, p, cfg, seed=1, min_people=least,
                                                      near_goal_fraction=0.0))
                 t = time.perf_counter()
                 for st in states:
                     ref.plan(st, list(cfg.weights))
                 reference[(pred, p)] = len(states) / (time.perf_counter() - t)
             for b in batch_sizes:
-                inp = random_inputs(wt, b, p, cfg, seed=b + p, min_people=0 if mixed else p, near_goal_fraction=0.0)
+                inp = random_inputs(wt, b, p, cfg, seed=b + p, min_people=least, near_goal_fraction=0.0)
                 weights = planner.default_weights(b)
 
                 def call(inp=inp, weights=weights, planner=planner) -> None:
