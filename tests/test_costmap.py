@@ -8,6 +8,7 @@ import pytest
 import torch
 
 from sfw_rl.planner import PlannerConfig, SFWPlanner
+from sfw_rl.planner import costmap as costmap_module
 from sfw_rl.planner.costmap import _NONE, LocalCostmap, _doubling_steps
 from sfw_rl.planner.perception import PlannerInput
 from sfw_rl.planner.sfw import costmap_from_distance
@@ -124,20 +125,32 @@ def test_rows_are_independent_and_batched():
             assert torch.equal(a[i:i + 1], b)
 
 
-def test_compiled_transform_gives_the_same_distances():
-    """``compile: true`` builds the grid in float32 (inductor's CPU kernels are slow on bytes) and must give
-    the eager uint8 transform's squared distances exactly, marks at the region's edge included."""
+@pytest.mark.parametrize("bytes_fast", [True, False])
+def test_compiled_transform_gives_the_same_distances(bytes_fast, monkeypatch):
+    """``compile: true`` builds the grid in uint8 where inductor vectorises bytes (AVX-512) and in float32
+    elsewhere; both (forced here, whatever this CPU is) must give the eager uint8 transform's squared
+    distances exactly, marks at the region's edge included, and the same costs."""
+    monkeypatch.setattr(costmap_module, "compiled_bytes_are_fast", lambda device: bytes_fast)
     wt = build_world_tensors(load_world("default"), "cpu")
     inp = random_inputs(wt, 5, 4, PlannerConfig(), seed=12)
     args = (5.0, 0.05, 0.55, 0.4, 3.0, 2.5, 1.5, torch.device("cpu"), torch.float32)
     eager, compiled = LocalCostmap(*args), LocalCostmap(*args, compile=True)
-    assert (eager.grid_dtype, compiled.grid_dtype) == (torch.uint8, torch.float32)
+    assert (eager.grid_dtype, compiled.grid_dtype) == (torch.uint8, torch.uint8 if bytes_fast else torch.float32)
     scan = (inp.pose, inp.scan_points, inp.scan_mask)
     a, b = eager.build(*scan), compiled.build(*scan)
+    assert b[0].dtype == compiled.grid_dtype
     assert torch.equal(a[0].long(), b[0].long()) and torch.equal(a[1], b[1]) and torch.equal(a[2], b[2])
     assert (a[0] == 0).any() and (a[0] > eager.k ** 2).any()  # marked cells and cells with none in reach
     assert torch.equal(eager.lookup(*a, inp.pose[:, :1], inp.pose[:, 1:2]),
                        compiled.lookup(*b, inp.pose[:, :1], inp.pose[:, 1:2]))
+
+
+def test_compiled_grid_dtype_follows_the_vector_width():
+    """Bytes only where inductor's CPU kernels are 512 bits wide (the capability ``ATEN_CPU_CAPABILITY``
+    also steers); other devices keep float32."""
+    wide = torch.backends.cpu.get_cpu_capability() == "AVX512"
+    assert costmap_module.compiled_bytes_are_fast("cpu") is wide
+    assert costmap_module.compiled_bytes_are_fast(torch.device("cuda")) is False
 
 
 def test_doubling_steps_reach_every_offset_exactly():
@@ -155,10 +168,12 @@ def test_doubling_steps_reach_every_offset_exactly():
 @pytest.mark.parametrize("inflation", [0.55, 0.3, 0.1])
 def test_transform_equals_every_offset_form(inflation):
     """The transform (doubling along x, every offset along y) equals the plain truncated separable form
-    min over |dx|, |dy| <= k of mark + dx^2 + dy^2 exactly, eager bytes and compiled floats, on random
-    marks dense and sparse, at the region's edges too."""
+    min over |dx|, |dy| <= k of mark + dx^2 + dy^2 exactly, eager bytes, compiled bytes and compiled floats,
+    on random marks dense and sparse, at the region's edges too."""
     args = (5.0, 0.05, inflation, 0.05, 3.0, 2.5, 1.5, torch.device("cpu"), torch.float32)
     eager, compiled = LocalCostmap(*args), LocalCostmap(*args, compile=True)
+    other = LocalCostmap(*args, compile=True)  # the other grid dtype of the compiled transform
+    other.grid_dtype = torch.float32 if compiled.grid_dtype == torch.uint8 else torch.uint8
     q, k = eager.q, eager.k
     n = 2 * (q + k) + 1
     g = torch.Generator().manual_seed(7)
@@ -175,7 +190,7 @@ def test_transform_equals_every_offset_form(inflation):
     for dy in range(1, k + 1):
         rows = torch.minimum(rows, torch.minimum(want[:, k + dy:k + dy + 2 * q + 1],
                                                  want[:, k - dy:k - dy + 2 * q + 1]) + dy * dy)
-    for lc in (eager, compiled):
+    for lc in (eager, compiled, other):
         got = lc._transform(base.to(lc.grid_dtype))
         assert got.dtype == lc.grid_dtype and torch.equal(got.long(), rows)
     assert (rows == 0).any() and (rows > k * k).any() and ((rows > 0) & (rows <= k * k)).any()

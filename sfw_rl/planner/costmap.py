@@ -11,8 +11,9 @@ implicit (docs/planner.md, "Local costmap", says where this departs from nav2).
 Only the part of the window a rollout can reach (``reach`` metres around the robot) gets inflated costs:
 rollouts never leave it, and the distance transform is the costly part. The transform is a truncated
 separable squared-distance transform out to ``k = ceil(inflation / resolution)`` cells in uint8 (float32
-when compiled; squared cell distances up to 121 fit): along x a 1-D distance by doubling (log2(k) + 1
-shifted minimums), along y every offset up to k; loops over shifts only, never over rows, beams or cells.
+when compiled for a CPU without AVX-512; squared cell distances up to 121 fit): along x a 1-D distance by
+doubling (log2(k) + 1 shifted minimums), along y every offset up to k; loops over shifts only, never over
+rows, beams or cells.
 """
 
 from __future__ import annotations
@@ -40,6 +41,17 @@ def _doubling_steps(k: int) -> list[int]:
     return steps
 
 
+def compiled_bytes_are_fast(device: torch.device | str) -> bool:
+    """Whether a compiled transform should keep the grid in uint8: on a CPU whose inductor kernels use
+    512-bit vectors (AVX-512). The transform moves a byte per cell and is bound by memory traffic, so there
+    bytes beat float32 4x (Zen 5, one thread, 256 rows: 1.25 against 5.5 ms). With 256-bit vectors
+    (AVX2) inductor loads bytes through a partial-vector copy per tap and uint8 runs 8x slower than float32
+    (35 against 4.3 ms on the same CPU with ``ATEN_CPU_CAPABILITY=avx2``; 152 against 22 ms for 1024 rows
+    on a Zen 2). Other devices keep float32 (not measured). ``ATEN_CPU_CAPABILITY`` steers both this
+    answer and inductor's choice of vector width."""
+    return torch.device(device).type == "cpu" and torch.backends.cpu.get_cpu_capability() == "AVX512"
+
+
 class LocalCostmap:
     """Builds the batched laser costmap of a planning cycle and looks costs up in it."""
 
@@ -60,18 +72,16 @@ class LocalCostmap:
         cost = torch.where(d <= inscribed + 1e-9, torch.full_like(cost, math.inf), cost)
         self.table = torch.cat((cost, torch.zeros(256 - cost.numel(), dtype=torch.float64))).to(device, dtype)
 
-        # The grid's dtype: uint8 in eager mode (the fastest there: 0.9 ms for 16 rows on one thread, float32
-        # 1.6 ms); float32 when compiled, where inductor's CPU kernels work in 8-lane vectors whatever the dtype,
-        # so uint8 loads go through a partial-vector copy per tap and ran 6x slower than float32 (2.5 vs
-        # 0.4 ms for 16 rows, 152 vs 22 ms for 1024). Every value is an integer up to 251: exact in both.
-        self.grid_dtype = torch.float32 if compile else torch.uint8
+        # The grid's dtype (every value is an integer up to 251: exact in both): uint8, except when compiled
+        # where inductor's uint8 kernels are slow (see :func:`compiled_bytes_are_fast`); then float32.
+        self.grid_dtype = torch.float32 if compile and not compiled_bytes_are_fast(device) else torch.uint8
         self._transform = compile_fn(self._transform_impl, dynamic=True) if compile else self._transform_impl
 
     def _transform_impl(self, base: Tensor) -> Tensor:
         """Squared cell distance [B, side, side] (``grid_dtype``) of each query cell to the nearest mark of
         ``base`` [B, n, n] (0 marked, ``_NONE`` free), truncated: values above k^2 mean none within the
         kernel. Only adds, minimums, clamps and one square of values up to k + 1 (inductor has no vector byte
-        multiply on AVX2, so the compiled grid is float32; eager bytes hold every value here)."""
+        multiply on AVX2, so the grid compiled there is float32; bytes hold every value here)."""
         q, k = self.q, self.k
         # pass 1, along x, on the binary marks: the 1-D distance to the nearest mark within k cells by
         # doubling, since |dx| splits into same-sign steps (``_doubling_steps``: 4 steps for k = 11 instead
