@@ -254,8 +254,8 @@ class SFWPlanner:
                    px: Tensor, py: Tensor, vx: Tensor, vy: Tensor, rfx: Tensor, rfy: Tensor, gx: Tensor,
                    gy: Tensor, mask: Tensor, moving: Tensor, radius: Tensor, ptx: Tensor, pty: Tensor,
                    pts_mask: Tensor, lcost: Tensor, lox: Tensor, loy: Tensor,
-                   pairs: tuple[Tensor, Tensor, Tensor], pair_valid: Tensor, predict: bool, social: bool
-                   ) -> tuple[Tensor, ...]:
+                   pairs: tuple[Tensor, Tensor, Tensor], pair_valid: Tensor, valid: Tensor, cost_sum: Tensor,
+                   work_sum: Tensor, predict: bool, social: bool) -> tuple[Tensor, ...]:
         """One rollout step of every candidate [B,K]: move the people (``predict``: per candidate, under
         the robot's force ``rf`` from the start of the step), ramp the velocity toward the sample under
         the acceleration limits, integrate the unicycle, then score the new state. With ``predict`` the
@@ -263,9 +263,11 @@ class SFWPlanner:
         [P,B,1]); without, the shared [B,1,P].
 
         Returns the new robot state (x, y, th, v, w), people state (px, py, vx, vy), the robot's force on
-        the people at the new state (the next step's ``rf``), and the step's normalised costmap cost,
-        validity (on the map, not lethal, no wall or person within the collision geometry's reach) and
-        social work, each [B,K]. The costmap is the static one, the laser one (``lcost`` from
+        the people at the new state (the next step's ``rf``), and the rollout's sums so far with this step
+        added, each [B,K]: ``valid`` (every step on the map, not lethal, no wall or person within the
+        collision geometry's reach), ``cost_sum`` (the normalised costmap cost of the valid steps) and
+        ``work_sum`` (social work). Summing inside the step keeps those [B,K] additions out of eager mode
+        (a compiled step fuses them). The costmap is the static one, the laser one (``lcost`` from
         :class:`LocalCostmap`, region origin ``lox, loy``) or the larger of both (``planner.costmap``).
         """
         cfg, dt = self.cfg, self.dt
@@ -301,7 +303,8 @@ class SFWPlanner:
                 ox, oy = obstacle_force_xy(x, y, rr, ptx, pty, pts_mask, self.sfm)
                 work = (torch.sqrt(sx * sx + sy * sy) + torch.sqrt(ox * ox + oy * oy)
                         + torch.sqrt(wx * wx + wy * wy).sum(pd))
-        return x, y, th, v, w, px, py, vx, vy, rfx, rfy, cost, ok, work
+        cost_sum = cost_sum + torch.where(ok, cost, torch.zeros_like(cost))
+        return x, y, th, v, w, px, py, vx, vy, rfx, rfy, valid & ok, cost_sum, work_sum + work
 
     def approach_command(self, inp: PlannerInput) -> Tensor:
         """The reference's approach trajectory [B,2] near the goal: speed falls from v_max to v_min with
@@ -373,12 +376,9 @@ class SFWPlanner:
             if not exact:  # the step's own robot force is unused; passing rf0 keeps one layout
                 px, py, vx, vy = seq[step]
                 rfx, rfy = rf0
-            x, y, th, v, w, px, py, vx, vy, rfx, rfy, cost, ok, work = self._step(
+            x, y, th, v, w, px, py, vx, vy, rfx, rfy, valid, cost_sum, work_sum = self._step(
                 x, y, th, v, w, vc, wc, px, py, vx, vy, rfx, rfy, gx, gy, mask, moving, radius, ptx, pty,
-                pts_mask, lcost, lox, loy, pairs, pair_valid, exact, social)
-            valid = valid & ok
-            cost_sum = cost_sum + torch.where(ok, cost, torch.zeros_like(cost))
-            work_sum = work_sum + work
+                pts_mask, lcost, lox, loy, pairs, pair_valid, valid, cost_sum, work_sum, exact, social)
             if trajectories:
                 xy.append(torch.stack((x, y), -1))
                 qx, qy = (px.permute(1, 2, 0), py.permute(1, 2, 0)) if exact else (px, py)
