@@ -2,9 +2,13 @@
 
 Importing the package first lets Intel MKL use its vector kernels on AMD CPUs (``mkl_on_amd``); it has to
 happen before torch is imported, so it lives here, ahead of every module that imports torch. A script that
-imports torch first gets a warning: its float32 matmuls run MKL's generic kernels there."""
+imports torch first gets a warning: its float32 matmuls run MKL's generic kernels there. It also fixes glibc
+malloc's thresholds (``malloc_tuning``), so the tensors of each step reuse the pages of the last one."""
 
+from sfw_rl import malloc_tuning as _malloc_tuning
 from sfw_rl import mkl_on_amd as _mkl_on_amd
+
+_malloc_tuning.enable()
 
 if _mkl_on_amd.enable() == _mkl_on_amd.TOO_LATE:
     import warnings

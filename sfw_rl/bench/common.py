@@ -8,7 +8,7 @@ from pathlib import Path
 
 import torch
 
-from sfw_rl import mkl_on_amd
+from sfw_rl import malloc_tuning, mkl_on_amd
 
 
 def cpu_model(cpuinfo: str = "/proc/cpuinfo") -> str:
@@ -32,9 +32,10 @@ def cpu_model(cpuinfo: str = "/proc/cpuinfo") -> str:
 def machine() -> dict:
     """The machine a benchmark ran on: CPU model, cores, torch's vector instruction set (AVX2, AVX512...),
     whether MKL runs its vector kernels on an AMD CPU (``sfw_rl.mkl_on_amd``; they move float32 matmul
-    rates by ~30% there), torch and its threads, Python, and the GPU when there is one."""
+    rates by ~30% there), whether glibc malloc keeps freed pages (``sfw_rl.malloc_tuning``), torch and its
+    threads, Python, and the GPU when there is one."""
     info = {"cpu": cpu_model(), "cpu_capability": torch.backends.cpu.get_cpu_capability(),
-            "mkl_on_amd": mkl_on_amd.status(), "cores": os.cpu_count(),
+            "mkl_on_amd": mkl_on_amd.status(), "malloc_tuning": malloc_tuning.status(), "cores": os.cpu_count(),
             "torch": torch.__version__, "threads": torch.get_num_threads(), "python": platform.python_version()}
     if torch.cuda.is_available():
         info["gpu"] = torch.cuda.get_device_name(0)
