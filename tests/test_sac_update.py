@@ -295,6 +295,24 @@ def test_compiled_update_equals_eager(dtype):
         torch.testing.assert_close(a, c, rtol=1e-4, atol=1e-5)
 
 
+def test_compiled_update_skips_its_guards_only_for_a_batch_it_has_run_on():
+    """From its second call on a batch layout the compiled step runs without dynamo's guard checks; a batch
+    of another size must still be checked (and compiled for), not run through the graph of the last one."""
+    cfg = AgentConfig(hidden=[16, 16])
+    eager = Learner(make_sac(cfg), cfg)
+    compiled = Learner(make_sac(cfg), AgentConfig(hidden=[16, 16], compile=True))
+    for i, n in enumerate((8, 8, 12, 12, 8)):
+        b = batch(n, seed=i)
+        torch.manual_seed(i)
+        out_e = eager.step(b)
+        torch.manual_seed(i)
+        out_c = compiled.step(b)
+        torch.testing.assert_close(out_c, out_e, rtol=1e-4, atol=1e-5)
+        assert compiled._warm[0][0] == (n, OBS)  # the layout it now skips the guards for
+    for a, c in zip(eager.sac.parameters(), compiled.sac.parameters(), strict=True):
+        torch.testing.assert_close(a, c, rtol=1e-4, atol=1e-5)
+
+
 def grad_fn_names(t: torch.Tensor) -> set[str]:
     """The autograd node types of ``t``'s whole graph."""
     seen, todo, names = set(), [t.grad_fn], set()

@@ -289,7 +289,8 @@ class Learner:
     CPU), as TorchRL's sota SAC compiles its ``update()``: the gradients come from ``torch.func.grad``
     over :meth:`SAC.forward` and the clipping, the three Adam steps and the target's lerp are traced with
     them, so no autograd engine, optimiser ``step()`` or per-op dispatch runs between the kernels. Those
-    had been ~1-1.5 ms of a ~5-7 ms update at batch 256 on one CPU thread (README "Benchmarks"). The
+    had been ~1-1.5 ms of a ~5-7 ms update at batch 256 on one CPU thread (README "Benchmarks"); from its
+    second call on a batch layout it also runs without dynamo's guard checks (:meth:`_compiled_call`). The
     Adam state lives in the ``torch.optim.Adam`` objects all the same (created in the same format,
     updated in place), so checkpoints load into either path.
     """
@@ -309,6 +310,8 @@ class Learner:
         if isinstance(sac.log_alpha, nn.Parameter):
             self.optim["alpha"] = torch.optim.Adam([sac.log_alpha], **kw)
         sac.critic.output_grad_relu = cfg.compile and torch.device(device).type == "cpu"
+        self._state: dict[str, tuple[list[torch.Tensor], ...]] | None = None  # built once, again after a load
+        self._warm: tuple | None = None  # (shape, stride, dtype, device) of each batch tensor of the last call
         if cfg.compile:
             names = {p: n for n, p in sac.named_parameters()}
             self._names = {k: [names[p] for p in o.param_groups[0]["params"]] for k, o in self.optim.items()}
@@ -321,7 +324,7 @@ class Learner:
     def step(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
         """One SAC update; returns the detached [loss_actor, loss_qvalue, loss_alpha, alpha, entropy]."""
         if self.cfg.compile:
-            return self._compiled(tuple(batch[k] for k in BATCH_KEYS), self._adam_state())
+            return self._compiled_call(tuple(batch[k] for k in BATCH_KEYS))
         out = self.sac.losses(*(batch[k] for k in BATCH_KEYS))
         for opt in self.optim.values():
             opt.zero_grad(set_to_none=True)
@@ -336,9 +339,30 @@ class Learner:
             torch._foreach_lerp_(self.target_params, self.critic_params, self.cfg.tau)
         return torch.stack([o.detach() for o in out])
 
+    def _compiled_call(self, batch: tuple[torch.Tensor, ...]) -> torch.Tensor:
+        """Run the compiled step, skipping dynamo's guard checks once it has run on a batch of the same
+        layout. Those check every one of the step's ~130 input tensors (parameters, Adam moments, the batch)
+        at every call: ~0.24 ms of a ~5 ms update at batch 256 on one CPU thread, and the step ran ~7% faster
+        without them (docs/benchmark-log.md, 2026-12-25). Skipping is safe here because nothing the guards
+        protect can change between two calls but the batch, which this compares itself: the networks and
+        the Adam state are the same tensors (updated in place) until :meth:`load_state_dict`, which makes
+        the next call check the guards again; the configs and flags the step reads are fixed at
+        construction. A batch of another layout runs with the guards (compiling again if it must)."""
+        args = (batch, self._adam_state())
+        layout = tuple((t.shape, t.stride(), t.dtype, t.device) for t in batch)
+        if layout == self._warm:
+            with torch.compiler.set_stance("default", skip_guard_eval_unsafe=True):
+                return self._compiled(*args)
+        out = self._compiled(*args)
+        self._warm = layout
+        return out
+
     def _adam_state(self) -> dict[str, tuple[list[torch.Tensor], ...]]:
         """Per optimiser: (params, exp_avg, exp_avg_sq, step) lists, the state created as ``torch.optim.Adam``
-        creates it where a parameter has none yet (read at every step: a loaded checkpoint replaces it)."""
+        creates it where a parameter has none yet. Built at the first step and kept (the step updates these
+        tensors in place); :meth:`load_state_dict` drops it, since a loaded checkpoint replaces them."""
+        if self._state is not None:
+            return self._state
         state = {}
         for key, opt in self.optim.items():
             params = opt.param_groups[0]["params"]
@@ -348,6 +372,7 @@ class Learner:
                                     "exp_avg": torch.zeros_like(p, memory_format=torch.preserve_format),
                                     "exp_avg_sq": torch.zeros_like(p, memory_format=torch.preserve_format)}
             state[key] = (params, *([opt.state[p][k] for p in params] for k in ("exp_avg", "exp_avg_sq", "step")))
+        self._state = state
         return state
 
     def _loss_sum(self, params: dict[str, torch.Tensor], batch: tuple[torch.Tensor, ...]
@@ -392,6 +417,7 @@ class Learner:
             raise KeyError(f"optimisers {sorted(state)} in the checkpoint, {sorted(self.optim)} here")
         for k, o in self.optim.items():
             o.load_state_dict(state[k])
+        self._state = self._warm = None  # new Adam state tensors: rebuild the lists, check the guards again
 
 
 LOSS_NAMES = ("loss_actor", "loss_qvalue", "loss_alpha", "alpha", "entropy")
