@@ -6,10 +6,10 @@ adjusts on the fly, and maps blocks above another adaptive threshold with ``mmap
 way the next step's tensors of the same sizes land on fresh pages, and the kernel zeroes every 4 KiB page
 on its first touch: a minor page fault. Whether a process falls into that cycle depends on the order of
 its earlier allocations, so two runs of the same command differ: a compiled SAC update at batch 256 ran
-either ~0-20 or ~945 faults per update (2 of 13 processes on a Zen 5, one CPU thread), with ~10 extra
-``brk`` calls per update in the slow ones (``strace -c``), and those ran ~95 instead of ~150-240
-updates/s. A planner process at B = 1024 took 1,500-2,300 faults per plan, or none (docs/benchmark-log.md,
-2026-12-25). One fault costs ~2 us here, so ~2 ms of a ~5-10 ms update.
+either 0-42 or 312-948 faults per update (4 of 32 processes on a Zen 5, one CPU thread), with ~10 extra
+``brk`` calls per update in the slow ones (``strace -c``) and up to 2 ms of kernel time in a ~8 ms
+update. A planner process at B = 1024 took 1,500-2,300 faults per plan, or none (docs/benchmark-log.md,
+2026-12-25). One fault costs 2.2-3.0 us here.
 
 :func:`enable` (called by ``import sfw_rl``) fixes both thresholds with ``mallopt``: blocks up to 32 MiB
 (glibc's largest allowed mmap threshold, and the top of its own adaptive range) come from the heap, and
@@ -24,8 +24,9 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
-import os
 import sys
+
+from sfw_rl.mkl_on_amd import switched_off
 
 ENV = "SFW_RL_MALLOC_TUNING"
 # glibc's mallopt parameters (malloc.h)
@@ -61,9 +62,9 @@ def enable(setting: str | None = None) -> str:
     global _status
     if _status == "enabled":
         return _status
-    setting = os.environ.get(ENV, "1") if setting is None else setting
-    if setting.strip().lower() in ("0", "false", "off", "no"):
-        _status = f"off ({ENV}={setting})"
+    off = switched_off(ENV, setting)
+    if off:
+        _status = off
         return _status
     libc = _glibc()
     if libc is None:

@@ -115,6 +115,13 @@ def build_library(directory: Path | None = None) -> Path:
     raise RuntimeError("no private writable directory for the library (cache or temporary directory)")
 
 
+def switched_off(env: str, setting: str | None = None) -> str | None:
+    """``off (ENV=value)`` when ``setting`` (else the environment variable ``env``, default on) turns a
+    process-wide switch of this project off (``0``, ``false``, ``off``, ``no``); None when it is on."""
+    setting = os.environ.get(env, "1") if setting is None else setting
+    return f"off ({env}={setting})" if setting.strip().lower() in ("0", "false", "off", "no") else None
+
+
 def enable(cpuinfo: str = "/proc/cpuinfo", setting: str | None = None) -> str:
     """Load the library into the global symbol scope when this is an AMD CPU on Linux and torch is not
     imported yet (MKL binds the function when torch loads; afterwards it is too late). ``setting`` overrides
@@ -122,9 +129,9 @@ def enable(cpuinfo: str = "/proc/cpuinfo", setting: str | None = None) -> str:
     global _status
     if _status == "enabled":
         return _status
-    setting = os.environ.get(ENV, "1") if setting is None else setting
-    if setting.strip().lower() in ("0", "false", "off", "no"):
-        _status = f"off ({ENV}={setting})"
+    off = switched_off(ENV, setting)
+    if off:
+        _status = off
     elif not sys.platform.startswith("linux"):
         _status = f"not Linux ({sys.platform})"
     elif not is_amd(cpuinfo):

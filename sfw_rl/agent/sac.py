@@ -342,8 +342,8 @@ class Learner:
     def _compiled_call(self, batch: tuple[torch.Tensor, ...]) -> torch.Tensor:
         """Run the compiled step, skipping dynamo's guard checks once it has run on a batch of the same
         layout. Those check every one of the step's ~130 input tensors (parameters, Adam moments, the batch)
-        at every call: ~0.24 ms of a ~5 ms update at batch 256 on one CPU thread, and the step ran ~7% faster
-        without them (docs/benchmark-log.md, 2026-12-25). Skipping is safe here because nothing the guards
+        at every call: ~0.24 ms of a ~5 ms update at batch 256 on one CPU thread, and the step ran 1.12-1.13x
+        as fast without them (docs/benchmark-log.md, 2026-12-25). Skipping is safe here because nothing the guards
         protect can change between two calls but the batch, which this compares itself: the networks and
         the Adam state are the same tensors (updated in place) until :meth:`load_state_dict`, which makes
         the next call check the guards again; the configs and flags the step reads are fixed at
